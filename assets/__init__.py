@@ -1,0 +1,1 @@
+"""MJCF models of mtg_envs, installed as the package data ``mtg_envs.assets``."""

@@ -1,0 +1,11 @@
+"""Benchmark: env steps/s of the pendulum envs beside Gymnasium's InvertedPendulum-v5.
+
+Usage: ``python baselines/bench_envs.py [--seconds 2]`` (same as ``mtg-envs bench``).
+"""
+
+import sys
+
+from mtg_envs.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main(["bench", *sys.argv[1:]]))

@@ -1,0 +1,115 @@
+"""A simple model-based controller for the pendulum tasks, and the demonstration job.
+
+The controller follows a minimum-jerk path from ``q_ini`` to ``q_fin`` over the
+horizon with computed-torque feedback (gravity compensation + PD). For the MTG model
+the wanted torque is turned into activations by dividing by the MTG's capacity on the
+current state (its torque at full activation, from the same MTG equations).
+It is a reference point for learned policies, not an optimum (see the OCP baseline).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+
+import gymnasium as gym
+import numpy as np
+
+from .mtg import joint_torques
+
+
+def min_jerk(q0, q1, t, T):
+    """Minimum-jerk position, velocity, acceleration from q0 (t=0) to q1 (t=T)."""
+    s = min(max(t / T, 0.0), 1.0)
+    d = q1 - q0
+    pos = q0 + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    vel = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+    acc = d * (60 * s - 180 * s**2 + 120 * s**3) / T**2
+    return pos, vel, acc
+
+
+class PendulumController:
+    """Computed-torque tracking of a minimum-jerk path, for either pendulum env."""
+
+    def __init__(self, env: gym.Env, kp: float = 60.0, kd: float = 12.0):
+        self.env = env.unwrapped
+        self.kp, self.kd = kp, kd
+        m = self.env.model
+        self.inertia = float(m.body_mass[1] * 0.5**2)
+        self.mgl = float(m.body_mass[1] * 9.81 * 0.5)
+
+    def desired_torque(self, obs) -> float:
+        q, qdot, q_fin, time_left = obs[:4]
+        task = self.env.task
+        t = task["horizon"] - time_left
+        pos, vel, acc = min_jerk(task["q_ini"], q_fin, t, task["horizon"])
+        return self.inertia * (acc + self.kp * (pos - q) + self.kd * (vel - qdot)) \
+            + self.mgl * math.sin(q)
+
+    def __call__(self, obs) -> np.ndarray:
+        tau = self.desired_torque(obs)
+        space = self.env.action_space
+        if self.env.actuation is None:
+            return np.clip(np.float32([tau]), space.low, space.high)
+        # MTG: capacity of each MTG at full activation on the current state.
+        P = self.env.actuation.params
+        cap = joint_torques(np.array([obs[0]]), np.array([obs[1]]), np.ones(2), P)[1]
+        a = np.zeros(space.shape, dtype=np.float32)
+        a[0] = np.clip(tau / cap[0], 0, 1) if tau > 0 and cap[0] > 1e-9 else 0.0
+        a[1] = np.clip(tau / cap[1], 0, 1) if tau < 0 and cap[1] < -1e-9 else 0.0
+        return a
+
+
+def rollout(env: gym.Env, policy, seed: int = 0, options=None):
+    """Run one episode; return total reward, summed info costs and the final state."""
+    obs, _ = env.reset(seed=seed, options=options)
+    total, costs, steps = 0.0, {}, 0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        total += reward
+        steps += 1
+        for k, v in info.items():
+            if k.startswith("cost_"):
+                costs[k] = costs.get(k, 0.0) + float(v)
+        if terminated or truncated:
+            return {"return": total, "steps": steps, "q_final": float(obs[0]),
+                    "qdot_final": float(obs[1]), **costs}
+
+
+def run_demo(out_dir: str = "out/demo", presets=("I", "II", "III", "IV")) -> dict:
+    """Roll both pendulum envs through the thesis' four simulations, save frames."""
+    os.makedirs(out_dir, exist_ok=True)
+    results = {}
+    for env_id in ("mtg_envs/PendulumTorque-v0", "mtg_envs/PendulumMTG-v0"):
+        env = gym.make(env_id, render_mode="rgb_array")
+        policy = PendulumController(env)
+        for name in presets:
+            t0 = time.perf_counter()
+            res = rollout(env, policy, options={"preset": name})
+            res["wall_s"] = time.perf_counter() - t0
+            task = env.unwrapped.task
+            print(f"{env_id:28s} sim {name:3s} {math.degrees(task['q_ini']):+6.1f} -> "
+                  f"{math.degrees(task['q_fin']):+6.1f} deg: return {res['return']:9.4f}, "
+                  f"final q {math.degrees(res['q_final']):+7.2f} deg, "
+                  f"qdot {res['qdot_final']:+.3f} rad/s, "
+                  + ", ".join(f"{k} {v:.4f}" for k, v in res.items() if k.startswith("cost_")),
+                  flush=True)
+            results[f"{env_id.split('/')[1]}/{name}"] = res
+        frame = env.render()
+        path = os.path.join(out_dir, f"{env_id.split('/')[1]}.png")
+        _save_png(path, frame)
+        print(f"saved {path}", flush=True)
+        env.close()
+    with open(os.path.join(out_dir, "demo.json"), "w") as f:
+        json.dump(results, f, indent=2)
+    return results
+
+
+def _save_png(path, frame):
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as e:  # pragma: no cover
+        raise SystemExit("saving frames needs matplotlib: pip install 'mtg_envs[plot]'") from e
+    plt.imsave(path, frame)

@@ -1,0 +1,327 @@
+"""The thesis' predictive pendulum task (section 3.1) as two Gymnasium environments.
+
+``mtg_envs/PendulumTorque-v0``: one motor ``M_z`` in [-10, 10] N m (Table 1, left).
+``mtg_envs/PendulumMTG-v0``: a flexor and an extensor MTG (Table 1, right), optionally
+with the reserve actuator ``tau_reserve`` in [-10, 10] N m.
+
+Task: start at rest at ``q_ini`` and be at rest at ``q_fin`` when the horizon ends.
+The episode *terminates* at the horizon (it is a finite-horizon task: the time left is
+part of the observation).
+
+Reward of a step = -(running cost of Table 1 integrated over the step's physics steps)
+plus, on the last step only, the goal term
+``-goal_weight * ((q - q_fin)**2 + goal_velocity_weight * qdot**2)``
+(rad^2 and s^2 rad^2/s^2), standing in for the optimal control problem's end constraint.
+
+Running costs (SI units; the thesis' Table 1):
+
+* torque-driven: ``0.1 tau**2 + 0.01 qddot**2``;
+* MTG-driven: ``0.1 tau**2 + a_flexor**2 + a_extensor**2 + tau_reserve**2``, where
+  ``tau`` is the net joint torque (flexor + extensor + reserve).
+
+Observation: ``[q, qdot, q_fin, time_left]`` (rad, rad/s, rad, s), followed for the MTG
+env with ``activation_dynamics=True`` by the two activations; see
+``env.observation_structure``.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+import numpy as np
+from gymnasium import spaces, utils
+
+from ..assets_path import asset_path
+from ..mtg import PENDULUM, MTGOptions, MTGSet
+from .base import MTGMujocoEnv
+
+#: The four simulations of the thesis' Figure 13: (q_ini, q_fin) in degrees.
+PRESETS_DEG = {"I": (-70.0, -20.0), "II": (-20.0, -70.0), "III": (-70.0, 70.0),
+               "IV": (-20.0, 70.0)}
+
+DEFAULT_CAMERA_CONFIG = {"distance": 2.0, "elevation": 0.0, "azimuth": 90.0,
+                         "lookat": np.array([0.0, 0.0, -0.15])}
+
+_OPTION_KEYS = ("preset", "q_ini", "q_fin", "horizon")
+
+
+def preset(name: str) -> tuple[float, float]:
+    """``(q_ini, q_fin)`` in rad of the thesis' simulation ``name`` (``"I"`` ... ``"IV"``)."""
+    if not isinstance(name, str):
+        raise TypeError(f"preset must be a string, got {type(name).__name__}")
+    try:
+        q_ini, q_fin = PRESETS_DEG[name]
+    except KeyError:
+        raise ValueError(f"unknown preset {name!r}; choose one of {sorted(PRESETS_DEG)} "
+                         "(the thesis' Figure 13)") from None
+    return math.radians(q_ini), math.radians(q_fin)
+
+
+def _number(name, value):
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise TypeError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+    return value
+
+
+class _PendulumEnv(MTGMujocoEnv):
+    """Shared task logic of both pendulum environments (not registered itself).
+
+    Args:
+        xml_file: MJCF of the pendulum.
+        frame_skip: physics steps (0.002 s each) per env step; default 5, dt = 0.01 s.
+        preset: thesis simulation ``"I"``..``"IV"`` giving ``q_ini``/``q_fin``; default I.
+        q_ini, q_fin: start and goal angles in rad, overriding the preset.
+        horizon: episode duration in s (rounded to whole env steps); default 1.0.
+        goal_weight, goal_velocity_weight: weights of the terminal goal term.
+        reset_noise_scale: half-width of the uniform noise on the initial q (rad) and
+            qdot (rad/s); default 0 (start exactly at rest at q_ini).
+        **kwargs: MujocoEnv options (render_mode, width, height, camera_name, ...).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"]}
+
+    def __init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon, goal_weight,
+                 goal_velocity_weight, reset_noise_scale, n_extra_obs, mtg_kwargs, kwargs):
+        self._task = self._resolve_task(preset, q_ini, q_fin, horizon)
+        self._goal_weight = _number("goal_weight", goal_weight)
+        self._goal_velocity_weight = _number("goal_velocity_weight", goal_velocity_weight)
+        self._reset_noise_scale = _number("reset_noise_scale", reset_noise_scale)
+        obs_space = spaces.Box(-np.inf, np.inf, shape=(4 + n_extra_obs,), dtype=np.float64)
+        kwargs.setdefault("camera_name", "side")
+        kwargs.setdefault("width", 480)
+        kwargs.setdefault("height", 480)
+        MTGMujocoEnv.__init__(self, asset_path(xml_file), frame_skip, obs_space,
+                              **mtg_kwargs, **kwargs)
+        low, high = self.model.jnt_range[0]
+        self._q_limits = (float(low), float(high))
+        self._check_angles(self._task)
+        self.observation_structure = {"qpos": 1, "qvel": 1, "q_fin": 1, "time_left": 1,
+                                      "activation": n_extra_obs}
+        self._episode = dict(self._task)
+        self._steps_left = 0
+        self._costs: dict[str, float] = {}
+
+    # --- task definition -------------------------------------------------------------
+    @staticmethod
+    def _resolve_task(preset_name, q_ini, q_fin, horizon):
+        task_ini, task_fin = preset(preset_name) if preset_name is not None else (None, None)
+        task = {
+            "q_ini": task_ini if q_ini is None else _number("q_ini", q_ini),
+            "q_fin": task_fin if q_fin is None else _number("q_fin", q_fin),
+            "horizon": _number("horizon", horizon),
+        }
+        if task["q_ini"] is None or task["q_fin"] is None:
+            raise ValueError("give a preset or both q_ini and q_fin")
+        if task["horizon"] <= 0:
+            raise ValueError(f"horizon must be positive (s), got {task['horizon']}")
+        return task
+
+    def _check_angles(self, task):
+        low, high = self._q_limits
+        for key in ("q_ini", "q_fin"):
+            if not low <= task[key] <= high:
+                raise ValueError(f"{key} = {task[key]:.4f} rad is outside the joint range "
+                                 f"[{low:.4f}, {high:.4f}] rad")
+        steps = round(task["horizon"] / self.dt)
+        if steps < 1:
+            raise ValueError(f"horizon {task['horizon']} s is shorter than one step "
+                             f"(dt = {self.dt} s)")
+
+    def _episode_task(self, options):
+        if options is None:
+            return dict(self._task)
+        if not isinstance(options, dict):
+            raise TypeError(f"options must be a dict, got {type(options).__name__}")
+        unknown = set(options) - set(_OPTION_KEYS)
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; "
+                             f"known: {list(_OPTION_KEYS)}")
+        base = dict(self._task)
+        if "preset" in options:
+            base["q_ini"], base["q_fin"] = preset(options["preset"])
+        for key in ("q_ini", "q_fin", "horizon"):
+            if key in options:
+                base[key] = _number(key, options[key])
+        if base["horizon"] <= 0:
+            raise ValueError(f"horizon must be positive (s), got {base['horizon']}")
+        self._check_angles(base)
+        return base
+
+    @property
+    def task(self) -> dict:
+        """The current episode's ``q_ini``, ``q_fin`` (rad) and ``horizon`` (s)."""
+        return dict(self._episode)
+
+    # --- Gymnasium API ---------------------------------------------------------------
+    def reset(self, *, seed=None, options=None):
+        episode = self._episode_task(options)  # validate before touching any state
+        self._episode = episode
+        return super().reset(seed=seed)
+
+    def reset_model(self):
+        n = self._reset_noise_scale
+        qpos = np.array([self._episode["q_ini"]])
+        qvel = np.zeros(1)
+        if n > 0:
+            qpos = qpos + self.np_random.uniform(-n, n, size=1)
+            qvel = qvel + self.np_random.uniform(-n, n, size=1)
+        qpos = np.clip(qpos, *self._q_limits)
+        self.set_state(qpos, qvel)
+        self._reset_activation()
+        self._steps_left = round(self._episode["horizon"] / self.dt)
+        return self._get_obs()
+
+    def _get_reset_info(self):
+        return {"task": self.task}
+
+    def _get_obs(self):
+        obs = [self.data.qpos[0], self.data.qvel[0], self._episode["q_fin"],
+               self._steps_left * self.dt]
+        if self.observation_structure["activation"]:
+            obs = np.concatenate([obs, self.activation])
+        return np.asarray(obs, dtype=np.float64)
+
+    def step(self, action):
+        if self._steps_left <= 0:
+            raise RuntimeError("the episode has ended (horizon reached): call reset()")
+        action = self._validate_action(action)
+        self._costs = {k: 0.0 for k in self._cost_names}
+        self._torque_sums = np.zeros(3)
+        self._apply(action)
+        self._steps_left -= 1
+        terminated = self._steps_left == 0
+        q, qdot = float(self.data.qpos[0]), float(self.data.qvel[0])
+        if not (math.isfinite(q) and math.isfinite(qdot)):
+            raise RuntimeError(f"the simulation diverged (q={q}, qdot={qdot})")
+        goal = 0.0
+        if terminated:
+            goal = -self._goal_weight * ((q - self._episode["q_fin"]) ** 2
+                                         + self._goal_velocity_weight * qdot ** 2)
+        running = sum(self._costs.values())
+        info = {**{f"cost_{k}": v for k, v in self._costs.items()},
+                "reward_goal": goal, "reward_running": -running}
+        info.update(self._torque_info())
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), -running + goal, terminated, False, info
+
+
+class PendulumTorqueEnv(_PendulumEnv, utils.EzPickle):
+    """Torque-driven pendulum: the action is the joint torque M_z in [-10, 10] N m.
+
+    Running cost (Table 1): ``0.1 tau**2 + 0.01 qddot**2``; ``info`` has
+    ``cost_torque``, ``cost_qacc`` (each integrated over the step), ``reward_goal``,
+    ``reward_running`` and ``tau`` (mean joint torque over the step, N m).
+    See :class:`_PendulumEnv` for the keyword arguments.
+    """
+
+    _cost_names = ("torque", "qacc")
+
+    def __init__(self, xml_file="pendulum.xml", frame_skip=5, preset="I", q_ini=None,
+                 q_fin=None, horizon=1.0, goal_weight=100.0, goal_velocity_weight=0.1,
+                 reset_noise_scale=0.0, **kwargs):
+        utils.EzPickle.__init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon,
+                                goal_weight, goal_velocity_weight, reset_noise_scale, **kwargs)
+        _PendulumEnv.__init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon,
+                              goal_weight, goal_velocity_weight, reset_noise_scale, 0, {},
+                              kwargs)
+        if self.model.nu != 1:
+            raise ValueError(f"{xml_file}: the torque-driven pendulum needs exactly one "
+                             f"actuator, found {self.model.nu}")
+        self._motor = np.array([0])
+
+    def _set_action_space(self):
+        low, high = self.model.actuator_ctrlrange[0]
+        self.action_space = spaces.Box(np.float32([low]), np.float32([high]), dtype=np.float32)
+        return self.action_space
+
+    def _apply(self, action):
+        self._simulate(self._motor, action)
+
+    def _after_substep(self, tau_mtg):
+        h = self.model.opt.timestep
+        tau = self.data.actuator_force[0]
+        self._costs["torque"] += h * 0.1 * tau ** 2
+        self._costs["qacc"] += h * 0.01 * self.data.qacc[0] ** 2
+        self._torque_sums[0] += tau
+
+    def _torque_info(self):
+        return {"tau": self._torque_sums[0] / self.frame_skip}
+
+
+class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
+    """MTG-driven pendulum: flexor and extensor activations in [0, 1] (+ reserve).
+
+    Extra keyword arguments (besides those of :class:`_PendulumEnv`):
+        reserve: add ``tau_reserve`` in [-10, 10] N m as a third action; default False.
+        activation_dynamics: actions are excitations driving first-order activation
+            dynamics (tau_act 15 ms, tau_deact 60 ms); default False (action = activation).
+        passive, damping, smooth_fv: MTG switches (:class:`~mtg_envs.mtg.MTGOptions`);
+            the pendulum's parameter set has no passive element.
+        mtg_params: the MTG table; default :data:`mtg_envs.mtg.PENDULUM`.
+
+    Running cost (Table 1): ``0.1 tau**2 + sum(a**2) + tau_reserve**2``; ``info`` has
+    ``cost_torque``, ``cost_activation``, ``cost_reserve``, ``reward_goal``,
+    ``reward_running`` and the step means (N m) of ``tau`` (net), ``tau_flexor``,
+    ``tau_extensor`` and ``tau_reserve``.
+    """
+
+    _cost_names = ("torque", "activation", "reserve")
+
+    def __init__(self, xml_file="pendulum_mtg.xml", frame_skip=5, preset="I", q_ini=None,
+                 q_fin=None, horizon=1.0, goal_weight=100.0, goal_velocity_weight=0.1,
+                 reset_noise_scale=0.0, reserve=False, activation_dynamics=False,
+                 passive=False, damping=False, smooth_fv=False,
+                 mtg_params: MTGSet = PENDULUM, **kwargs):
+        utils.EzPickle.__init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon,
+                                goal_weight, goal_velocity_weight, reset_noise_scale,
+                                reserve, activation_dynamics, passive, damping, smooth_fv,
+                                mtg_params, **kwargs)
+        self._reserve = bool(reserve)
+        mtg_kwargs = dict(mtgs=mtg_params,
+                          mtg_options=MTGOptions(passive=passive, damping=damping,
+                                                 smooth_fv=smooth_fv),
+                          activation_dynamics=activation_dynamics)
+        n_act_obs = 2 if activation_dynamics else 0
+        _PendulumEnv.__init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon,
+                              goal_weight, goal_velocity_weight, reset_noise_scale,
+                              n_act_obs, mtg_kwargs, kwargs)
+        import mujoco
+
+        self._reserve_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR,
+                                             "hinge_reserve")
+        if self._reserve_id < 0:
+            raise ValueError(f"{xml_file}: no actuator 'hinge_reserve'")
+        self._set_action_space()
+
+    def _set_action_space(self):
+        low, high = [0.0, 0.0], [1.0, 1.0]
+        if getattr(self, "_reserve_id", -1) >= 0 and self._reserve:
+            r_low, r_high = self.model.actuator_ctrlrange[self._reserve_id]
+            low.append(r_low)
+            high.append(r_high)
+        self.action_space = spaces.Box(np.float32(low), np.float32(high), dtype=np.float32)
+        return self.action_space
+
+    def _apply(self, action):
+        reserve = action[2] if self._reserve else 0.0
+        self._simulate(np.array([self._reserve_id]), np.array([reserve]), action[:2])
+
+    def _after_substep(self, tau_mtg):
+        h = self.model.opt.timestep
+        tau = self.data.qfrc_actuator[0]  # flexor + extensor + reserve, N m
+        reserve = self.data.actuator_force[self._reserve_id]
+        self._costs["torque"] += h * 0.1 * tau ** 2
+        self._costs["activation"] += h * float(self.activation @ self.activation)
+        self._costs["reserve"] += h * reserve ** 2
+        self._torque_sums += (tau_mtg[0], tau_mtg[1], reserve)
+
+    def _torque_info(self):
+        flexor, extensor, reserve = self._torque_sums / self.frame_skip
+        return {"tau": flexor + extensor + reserve, "tau_flexor": flexor,
+                "tau_extensor": extensor, "tau_reserve": reserve,
+                "activation": self.activation.copy()}

@@ -1,0 +1,51 @@
+"""Backend switch: one function body for numpy arrays and CasADi symbols.
+
+The MTG equations in :mod:`mtg_envs.mtg.curves` are written against the tiny
+namespace below (``exp``, ``sqrt``, ``where``, ``fmin``, ``fmax``). Which one is
+used follows the arguments: any CasADi ``SX``/``MX``/``DM`` selects CasADi,
+anything else numpy. Numpy is the simulator's path (vectorised over MTGs);
+CasADi is the optimiser's (symbolic, with exact derivatives).
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+try:  # casadi is a core dependency, but keep the simulator importable without it
+    import casadi as _ca
+except ImportError:  # pragma: no cover - exercised only in broken installs
+    _ca = None
+
+NUMPY = SimpleNamespace(
+    name="numpy",
+    exp=np.exp,
+    sqrt=np.sqrt,
+    where=np.where,
+    fmin=np.minimum,
+    fmax=np.maximum,
+    asarray=lambda x: np.asarray(x, dtype=float),
+)
+
+if _ca is not None:
+    CASADI = SimpleNamespace(
+        name="casadi",
+        exp=_ca.exp,
+        sqrt=_ca.sqrt,
+        where=_ca.if_else,
+        fmin=_ca.fmin,
+        fmax=_ca.fmax,
+        asarray=lambda x: x if isinstance(x, (_ca.SX, _ca.MX, _ca.DM)) else _ca.DM(x),
+    )
+    _SYMBOLIC = (_ca.SX, _ca.MX, _ca.DM)
+else:  # pragma: no cover
+    CASADI = None
+    _SYMBOLIC = ()
+
+
+def backend_of(*args):
+    """Return the CasADi namespace if any argument is a CasADi type, else numpy's."""
+    if _SYMBOLIC and any(isinstance(a, _SYMBOLIC) for a in args):
+        return CASADI
+    return NUMPY

@@ -1,0 +1,124 @@
+"""The characteristic curves of a muscle torque generator (thesis eqs. 3, 4, 8).
+
+Every function here works elementwise on numpy arrays *and* on CasADi symbols
+(see :mod:`mtg_envs.mtg.backend`); there is no second copy for the optimiser.
+
+Conventions
+-----------
+* ``theta`` is the joint's anatomical flexion angle in rad (positive = flexion).
+* ``v`` is the MTG's *normalised lengthening* velocity, ``v = -d * theta_dot / qdot_max``
+  with ``d = +1`` for a flexor and ``-1`` for an extensor: ``v < 0`` is concentric
+  (shortening), ``v > 0`` eccentric (lengthening), ``v = -1`` the maximum shortening speed.
+* ``stretch`` is how far the MTG's passive element is stretched past its slack angle, rad.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .backend import backend_of
+
+#: Sharpness of the smooth clip at zero, dimensionless (same units as the curve).
+#: ``smooth_max0(x)`` is within ``eps/2`` of ``max(x, 0)`` at ``x = 0`` and within
+#: ``eps**2 / (4|x|)`` elsewhere, is strictly positive and infinitely differentiable.
+SMOOTH_EPS = 1e-3
+
+#: Force-velocity shape factors (thesis section 3.1.1; Thelen 2003 with Af = kCE1,
+#: Flen = fmax, kCE2 = (fmax - 1) kCE1 / (2 (1 + kCE1)) = 0.06).
+KCE1 = 0.25
+KCE2 = 0.06
+FMAX = 1.6
+
+#: Half-width of the velocity window over which :func:`force_velocity` with
+#: ``smooth=True`` blends the concentric and eccentric branches (normalised velocity).
+FV_BLEND = 0.02
+
+
+def smooth_max0(x, eps: float = SMOOTH_EPS):
+    """Smooth ``max(x, 0)``: ``(x + sqrt(x**2 + eps**2)) / 2``."""
+    b = backend_of(x)
+    return 0.5 * (x + b.sqrt(x * x + eps * eps))
+
+
+def active_torque_angle(theta, h, k, p, eps: float = SMOOTH_EPS):
+    """Active torque-angle curve fA (thesis eq. 3), clipped smoothly at zero.
+
+    Eq. 3, ``q**2/(4p) - h q/(2p) + (h**2 + 4pk)/(4p)``, is the parabola
+    ``(theta - h)**2 / (4p) + k`` with vertex ``(h, k)``; ``p < 0`` (rad^2) makes it concave.
+    It turns negative more than ``2 sqrt(-p k)`` from the vertex, where a muscle can
+    only produce zero active torque, so it is passed through :func:`smooth_max0`.
+    """
+    d = theta - h
+    return smooth_max0(d * d / (4.0 * p) + k, eps)
+
+
+def _fv_concentric(v, kce1):
+    return (1.0 + v) / (1.0 - v / kce1)
+
+
+def _fv_eccentric(v, kce2, fmax):
+    return (1.0 + v * fmax / kce2) / (1.0 + v / kce2)
+
+
+def force_velocity(v, kce1: float = KCE1, kce2: float = KCE2, fmax: float = FMAX,
+                   smooth: bool = False):
+    """Torque-velocity curve fV of the normalised lengthening velocity ``v``.
+
+    The thesis' eq. 4 is printed with ``(1 + v)/(1 - kCE1)`` on the concentric side,
+    which is 1.333 at ``v = 0`` while the eccentric side gives 1: a jump in torque at
+    rest. Its source is Thelen (2003), whose concentric branch is
+    ``(1 + v) / (1 - v / kCE1)``; that continuous form is used here:
+
+    * ``v <= -1``: 0 (faster than the maximum shortening speed),
+    * ``-1 < v <= 0``: ``(1 + v) / (1 - v / kCE1)``,
+    * ``v > 0``: ``(1 + v fmax / kCE2) / (1 + v / kCE2)``, rising to ``fmax`` as v grows.
+
+    It is continuous but only C0: the slope is ``5`` from the left and
+    ``(fmax - 1)/kCE2 = 10`` from the right of ``v = 0``. With ``smooth=True`` the two
+    branches are blended by a quintic smoothstep over ``|v| < FV_BLEND`` (C2) and the
+    clip at ``v = -1`` becomes :func:`smooth_max0`; it equals the exact curve outside
+    the window (up to the ``SMOOTH_EPS`` clip) and differs by at most
+    ``FV_BLEND * (10 - 5) / 4 ~ 0.025`` inside it. Use it in gradient-based optimisers.
+    """
+    b = backend_of(v)
+    # Evaluate each branch only on its own half-line so neither divides by zero.
+    vc = b.fmin(v, 0.0)
+    ve = b.fmax(v, 0.0)
+    if not smooth:
+        conc = b.fmax(_fv_concentric(vc, kce1), 0.0)
+        return b.where(v <= 0.0, conc, _fv_eccentric(ve, kce2, fmax))
+    w = FV_BLEND
+    # Within the window each branch is evaluated a little past zero: both are smooth there.
+    vc = b.fmin(v, w)
+    ve = b.fmax(v, -w)
+    conc = smooth_max0(_fv_concentric(vc, kce1))
+    ecc = _fv_eccentric(ve, kce2, fmax)
+    t = b.fmin(b.fmax((v + w) / (2.0 * w), 0.0), 1.0)
+    s = t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+    return (1.0 - s) * conc + s * ecc
+
+
+def passive_torque_angle(stretch, kpe, eps0, eps: float = SMOOTH_EPS):
+    """Passive torque-angle curve fPE (thesis eq. 8 in Thelen's 2003 form).
+
+    Printed as ``(exp((kPE q - l0)/eps0) - 1) / (exp(kPE) - 1)``, which is neither zero
+    at the slack angle nor dimensionally consistent. Thelen (2003)'s passive curve, the
+    cited source, is ``(exp(kPE (l - 1) / eps0) - 1) / (exp(kPE) - 1)``: zero at slack,
+    one at a strain of ``eps0``. With angles, ``l - 1`` becomes ``stretch = phi - l0``.
+    Below slack the curve would be slightly negative; a muscle cannot push, so it is
+    clipped with :func:`smooth_max0`.
+    """
+    b = backend_of(stretch)
+    # kpe is a numeric parameter (never symbolic): its normaliser is a constant.
+    return smooth_max0((b.exp(kpe * stretch / eps0) - 1.0) / np.expm1(kpe), eps)
+
+
+def activation_rate(u, a, tau_act, tau_deact):
+    """First-order activation dynamics ``da/dt = (u - a) / tau``, 1/s.
+
+    ``tau = tau_act`` while the excitation ``u`` exceeds the activation ``a``
+    (activating), else ``tau_deact`` (deactivating), as in Winters (1995) and
+    De Groote et al. (2016), whose time constants (15 ms, 60 ms) are the defaults.
+    """
+    b = backend_of(u, a)
+    return b.where(u > a, (u - a) / tau_act, (u - a) / tau_deact)

@@ -46,6 +46,7 @@ else:  # pragma: no cover
 
 def backend_of(*args):
     """Return the CasADi namespace if any argument is a CasADi type, else numpy's."""
-    if _SYMBOLIC and any(isinstance(a, _SYMBOLIC) for a in args):
-        return CASADI
+    for a in args:
+        if type(a) is not np.ndarray and _SYMBOLIC and isinstance(a, _SYMBOLIC):
+            return CASADI
     return NUMPY

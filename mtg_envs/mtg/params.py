@@ -130,7 +130,7 @@ class MTGSet:
         return MTGArrays.from_set(self)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MTGArrays:
     """An :class:`MTGSet` flattened into per-MTG numpy arrays (flexor, extensor, ...).
 
@@ -153,6 +153,16 @@ class MTGArrays:
     eps0: np.ndarray
     beta_pe: np.ndarray
     damping: np.ndarray
+
+    #: Derived per-MTG constants (set in __post_init__): ``-direction / qdot_max``
+    #: maps flexion velocity to normalised lengthening velocity, ``flexion_sign *
+    #: direction * tau0`` maps per-unit MTG torque to N m about the model coordinate.
+    lengthening_gain: np.ndarray = field(init=False, repr=False)
+    torque_scale: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "lengthening_gain", -self.direction / self.qdot_max)
+        object.__setattr__(self, "torque_scale", self.flexion_sign * self.direction * self.tau0)
 
     @classmethod
     def from_set(cls, mtgs: MTGSet) -> "MTGArrays":

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .curves import active_torque_angle, force_velocity, passive_torque_angle
+from .backend import backend_of
+from .curves import active_torque_angle, force_velocity, passive_torque_angle, smooth_max0
 from .params import MTGArrays
 
 
@@ -33,8 +34,8 @@ class MTGOptions:
     smooth_fv: bool = False
 
 
-def mtg_torques(theta, theta_dot, a, P: MTGArrays, options: MTGOptions = MTGOptions()):
-    """Signed torque of every MTG about its joint's flexion axis (eq. 6), N m.
+def per_unit_torque(theta, theta_dot, a, P: MTGArrays, options: MTGOptions = MTGOptions()):
+    """Each MTG's torque divided by its ``tau0`` (eq. 6's bracket), dimensionless, >= 0.
 
     Args:
         theta: flexion angle at each MTG, rad, shape ``(n_mtg,)`` (see :func:`expand`).
@@ -43,21 +44,33 @@ def mtg_torques(theta, theta_dot, a, P: MTGArrays, options: MTGOptions = MTGOpti
         P: the flattened parameter table.
         options: passive element / smoothing switches (joint damping is not per MTG).
     """
-    d = P.direction
-    v = -d * theta_dot / P.qdot_max  # normalised lengthening velocity
-    per_unit = a * active_torque_angle(theta, P.h, P.k, P.p) * force_velocity(
+    v = P.lengthening_gain * theta_dot  # normalised lengthening velocity
+    unit = a * active_torque_angle(theta, P.h, P.k, P.p) * force_velocity(
         v, smooth=options.smooth_fv)
     if options.passive:
-        stretch = -d * theta - P.l0
+        stretch = -P.direction * theta - P.l0
         fpe = passive_torque_angle(stretch, P.kpe, P.eps0)
-        # Passive damping: (1 - beta_PE * shortening velocity) = (1 + beta_PE * v).
-        per_unit = per_unit + P.has_pe * fpe * (1.0 + P.beta_pe * v)
-    return d * P.tau0 * per_unit
+        # Passive damping: (1 - beta_PE * shortening velocity) = (1 + beta_PE * v),
+        # clipped (smoothly) at zero: beyond 1/beta_PE of shortening speed a passive
+        # element goes slack instead of pushing.
+        unit = unit + P.has_pe * fpe * smooth_max0(1.0 + P.beta_pe * v)
+    return unit
+
+
+def mtg_torques(theta, theta_dot, a, P: MTGArrays, options: MTGOptions = MTGOptions()):
+    """Signed torque of every MTG about its joint's *flexion* axis (eq. 6), N m.
+
+    Same arguments as :func:`per_unit_torque`; flexors give >= 0, extensors <= 0.
+    """
+    return P.direction * P.tau0 * per_unit_torque(theta, theta_dot, a, P, options)
 
 
 def expand(q, P: MTGArrays):
     """Per-MTG flexion angle ``theta = flexion_sign * q[joint]`` of per-joint ``q``."""
-    return P.flexion_sign * q[P.joint_of.tolist()]
+    idx = P.joint_of.tolist()
+    if backend_of(q).name == "casadi":
+        return P.flexion_sign * q[idx, 0]  # keep a column, also for a 1x1 q
+    return P.flexion_sign * q[idx]
 
 
 def joint_torques(q, qdot, a, P: MTGArrays, options: MTGOptions = MTGOptions()):
@@ -73,7 +86,8 @@ def joint_torques(q, qdot, a, P: MTGArrays, options: MTGOptions = MTGOptions()):
         torque about ``q`` (``flexion_sign * tau^M``, N m), so that
         ``tau_joint = tau_mtg[0::2] + tau_mtg[1::2] - beta * qdot``.
     """
-    tau_mtg = P.flexion_sign * mtg_torques(expand(q, P), expand(qdot, P), a, P, options)
+    unit = per_unit_torque(expand(q, P), expand(qdot, P), a, P, options)
+    tau_mtg = P.torque_scale * unit
     tau = tau_mtg[0::2] + tau_mtg[1::2]
     if options.damping:
         tau = tau - P.damping * qdot

@@ -1,0 +1,25 @@
+"""The command line's demonstration job and benchmark run and write what they say."""
+
+import json
+
+from mtg_envs.cli import main
+
+
+def test_demo_writes_costs_and_frames(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path), "--presets", "I"]) == 0
+    out = capsys.readouterr().out
+    assert "PendulumMTG-v0" in out and "cost_activation" in out
+    results = json.loads((tmp_path / "demo.json").read_text())
+    assert set(results) == {"PendulumTorque-v0/I", "PendulumMTG-v0/I"}
+    for res in results.values():
+        assert abs(res["q_final"] - (-20 * 3.14159265 / 180)) < 0.05  # the controller arrives
+    for name in ("PendulumTorque-v0.png", "PendulumMTG-v0.png"):
+        assert (tmp_path / name).stat().st_size > 1000
+
+
+def test_bench_prints_ratios(capsys):
+    main(["bench", "--seconds", "0.05"])
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    figures = json.loads(line)
+    assert figures["ratios"]["InvertedPendulum-v5"] == 1.0
+    assert set(figures["steps_per_second"]) >= {"mtg_envs/PendulumMTG-v0"}

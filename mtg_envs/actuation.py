@@ -26,7 +26,7 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 
-from .mtg import MTGOptions, MTGSet, joint_torques
+from .mtg import MTGOptions, MTGSet, per_unit_torque
 
 
 class MTGActuation:
@@ -51,6 +51,8 @@ class MTGActuation:
         self._torque_options = replace(options, damping=False)
         self.qpos_adr, self.dof_adr = self._bind_joints(model)
         self.actuator_ids = self._bind_actuators(model)
+        self._mtg_qpos = self.qpos_adr[self.params.joint_of]
+        self._mtg_dof = self.dof_adr[self.params.joint_of]
         self.names = mtgs.mtg_names
         if options.damping:
             model.dof_damping[self.dof_adr] = self.params.damping
@@ -100,9 +102,12 @@ class MTGActuation:
 
     def torques(self, data: mujoco.MjData, activation: np.ndarray):
         """Per-MTG torques about each joint's model coordinate on the current state, N m."""
-        q = data.qpos[self.qpos_adr]
-        qdot = data.qvel[self.dof_adr]
-        return joint_torques(q, qdot, activation, self.params, self._torque_options)[1]
+        # joint_torques() without the per-joint gather: index each MTG's joint directly.
+        P = self.params
+        theta = data.qpos[self._mtg_qpos] * P.flexion_sign
+        theta_dot = data.qvel[self._mtg_dof] * P.flexion_sign
+        return P.torque_scale * per_unit_torque(theta, theta_dot, activation, P,
+                                                self._torque_options)
 
     def apply(self, data: mujoco.MjData, activation: np.ndarray) -> np.ndarray:
         """Write the MTG torques of the current state to ``data.ctrl``; return them."""

@@ -302,3 +302,17 @@ def test_bad_configuration_errors():
         gym.make(TD, xml_file="nope.xml")
     with pytest.raises(ValueError, match="frame_skip"):
         gym.make(TD, frame_skip=0)
+
+
+def test_xml_file_and_frame_skip_kwargs(tmp_path):
+    from mtg_envs.assets_path import asset_path
+
+    env = gym.make(TD, xml_file=asset_path("pendulum.xml"), frame_skip=2).unwrapped
+    assert env.dt == pytest.approx(2 * env.model.opt.timestep)
+    assert env.metadata["render_fps"] == round(1 / env.dt)
+    # a user's own copy of the model, with a heavier bob, is honoured
+    body = open(asset_path("pendulum_body.xml")).read().replace('mass="1"', 'mass="2"')
+    (tmp_path / "pendulum_body.xml").write_text(body)
+    (tmp_path / "heavy.xml").write_text(open(asset_path("pendulum.xml")).read())
+    heavy = gym.make(TD, xml_file=str(tmp_path / "heavy.xml")).unwrapped
+    assert heavy.model.body_mass[1] == 2.0

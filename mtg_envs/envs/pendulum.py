@@ -190,7 +190,6 @@ class _PendulumEnv(MTGMujocoEnv):
             raise RuntimeError("the episode has ended (horizon reached): call reset()")
         action = self._validate_action(action)
         self._costs = {k: 0.0 for k in self._cost_names}
-        self._torque_sums = np.zeros(3)
         self._apply(action)
         self._steps_left -= 1
         terminated = self._steps_left == 0
@@ -201,10 +200,10 @@ class _PendulumEnv(MTGMujocoEnv):
         if terminated:
             goal = -self._goal_weight * ((q - self._episode["q_fin"]) ** 2
                                          + self._goal_velocity_weight * qdot ** 2)
+        torque_info = self._torque_info()  # also completes the step's cost integrals
         running = sum(self._costs.values())
         info = {**{f"cost_{k}": v for k, v in self._costs.items()},
-                "reward_goal": goal, "reward_running": -running}
-        info.update(self._torque_info())
+                "reward_goal": goal, "reward_running": -running, **torque_info}
         if self.render_mode == "human":
             self.render()
         return self._get_obs(), -running + goal, terminated, False, info
@@ -233,6 +232,7 @@ class PendulumTorqueEnv(_PendulumEnv, utils.EzPickle):
             raise ValueError(f"{xml_file}: the torque-driven pendulum needs exactly one "
                              f"actuator, found {self.model.nu}")
         self._motor = np.array([0])
+        self._substeps = []
 
     def _set_action_space(self):
         low, high = self.model.actuator_ctrlrange[0]
@@ -243,14 +243,16 @@ class PendulumTorqueEnv(_PendulumEnv, utils.EzPickle):
         self._simulate(self._motor, action)
 
     def _after_substep(self, tau_mtg):
-        h = self.model.opt.timestep
-        tau = self.data.actuator_force[0]
-        self._costs["torque"] += h * 0.1 * tau ** 2
-        self._costs["qacc"] += h * 0.01 * self.data.qacc[0] ** 2
-        self._torque_sums[0] += tau
+        self._substeps.append((self.data.actuator_force[0], self.data.qacc[0]))
 
     def _torque_info(self):
-        return {"tau": self._torque_sums[0] / self.frame_skip}
+        # Integrate Table 1's running cost over the physics steps of this env step.
+        h = self.model.opt.timestep
+        tau, qacc = np.array(self._substeps).T
+        self._substeps.clear()
+        self._costs["torque"] = h * 0.1 * float(tau @ tau)
+        self._costs["qacc"] = h * 0.01 * float(qacc @ qacc)
+        return {"tau": float(tau.mean())}
 
 
 class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
@@ -296,6 +298,10 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
                                              "hinge_reserve")
         if self._reserve_id < 0:
             raise ValueError(f"{xml_file}: no actuator 'hinge_reserve'")
+        if self.actuation.actuator_ids.tolist() != [0, 1] or self._reserve_id != 2:
+            raise ValueError(f"{xml_file}: expected actuators hinge_flexor, hinge_extensor, "
+                             "hinge_reserve in this order")
+        self._substeps = []
         self._set_action_space()
 
     def _set_action_space(self):
@@ -312,16 +318,20 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
         self._simulate(np.array([self._reserve_id]), np.array([reserve]), action[:2])
 
     def _after_substep(self, tau_mtg):
-        h = self.model.opt.timestep
-        tau = self.data.qfrc_actuator[0]  # flexor + extensor + reserve, N m
-        reserve = self.data.actuator_force[self._reserve_id]
-        self._costs["torque"] += h * 0.1 * tau ** 2
-        self._costs["activation"] += h * float(self.activation @ self.activation)
-        self._costs["reserve"] += h * reserve ** 2
-        self._torque_sums += (tau_mtg[0], tau_mtg[1], reserve)
+        # ctrl holds what was applied: the MTG torques and the (clipped) reserve, N m
+        self._substeps.append(self.data.ctrl.tolist() + self.activation.tolist())
 
     def _torque_info(self):
-        flexor, extensor, reserve = self._torque_sums / self.frame_skip
-        return {"tau": flexor + extensor + reserve, "tau_flexor": flexor,
-                "tau_extensor": extensor, "tau_reserve": reserve,
+        # Integrate Table 1's running cost over the physics steps of this env step.
+        h = self.model.opt.timestep
+        x = np.array(self._substeps)
+        self._substeps.clear()
+        flexor, extensor, reserve = x[:, 0], x[:, 1], x[:, 2]
+        tau = flexor + extensor + reserve  # net joint torque, N m
+        self._costs["torque"] = h * 0.1 * float(tau @ tau)
+        self._costs["activation"] = h * float(np.sum(x[:, 3:] ** 2))
+        self._costs["reserve"] = h * float(reserve @ reserve)
+        flexor, extensor, reserve = x[:, :3].mean(axis=0)
+        return {"tau": float(flexor + extensor + reserve), "tau_flexor": float(flexor),
+                "tau_extensor": float(extensor), "tau_reserve": float(reserve),
                 "activation": self.activation.copy()}

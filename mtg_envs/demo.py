@@ -37,8 +37,9 @@ class PendulumController:
         self.env = env.unwrapped
         self.kp, self.kd = kp, kd
         m = self.env.model
-        self.inertia = float(m.body_mass[1] * 0.5**2)
-        self.mgl = float(m.body_mass[1] * 9.81 * 0.5)
+        length = float(np.linalg.norm(m.body_ipos[1]))  # pivot to bob, from the MJCF
+        self.inertia = float(m.body_mass[1] * length**2)
+        self.mgl = float(m.body_mass[1] * -m.opt.gravity[2] * length)
 
     def desired_torque(self, obs) -> float:
         q, qdot, q_fin, time_left = obs[:4]

@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from numbers import Real
 
+import mujoco
 import numpy as np
 from gymnasium import spaces, utils
 
@@ -200,7 +201,7 @@ class _PendulumEnv(MTGMujocoEnv):
         if terminated:
             goal = -self._goal_weight * ((q - self._episode["q_fin"]) ** 2
                                          + self._goal_velocity_weight * qdot ** 2)
-        torque_info = self._torque_info()  # also completes the step's cost integrals
+        torque_info = self._integrate_step()  # cost integrals and mean torques of the step
         running = sum(self._costs.values())
         info = {**{f"cost_{k}": v for k, v in self._costs.items()},
                 "reward_goal": goal, "reward_running": -running, **torque_info}
@@ -245,7 +246,7 @@ class PendulumTorqueEnv(_PendulumEnv, utils.EzPickle):
     def _after_substep(self, tau_mtg):
         self._substeps.append((self.data.actuator_force[0], self.data.qacc[0]))
 
-    def _torque_info(self):
+    def _integrate_step(self):
         # Integrate Table 1's running cost over the physics steps of this env step.
         h = self.model.opt.timestep
         tau, qacc = np.array(self._substeps).T
@@ -292,8 +293,6 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
         _PendulumEnv.__init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon,
                               goal_weight, goal_velocity_weight, reset_noise_scale,
                               n_act_obs, mtg_kwargs, kwargs)
-        import mujoco
-
         self._reserve_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR,
                                              "hinge_reserve")
         if self._reserve_id < 0:
@@ -321,7 +320,7 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
         # ctrl holds what was applied: the MTG torques and the (clipped) reserve, N m
         self._substeps.append(self.data.ctrl.tolist() + self.activation.tolist())
 
-    def _torque_info(self):
+    def _integrate_step(self):
         # Integrate Table 1's running cost over the physics steps of this env step.
         h = self.model.opt.timestep
         x = np.array(self._substeps)

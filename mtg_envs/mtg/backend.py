@@ -25,7 +25,6 @@ NUMPY = SimpleNamespace(
     where=np.where,
     fmin=np.minimum,
     fmax=np.maximum,
-    asarray=lambda x: np.asarray(x, dtype=float),
 )
 
 if _ca is not None:
@@ -36,7 +35,6 @@ if _ca is not None:
         where=_ca.if_else,
         fmin=_ca.fmin,
         fmax=_ca.fmax,
-        asarray=lambda x: x if isinstance(x, (_ca.SX, _ca.MX, _ca.DM)) else _ca.DM(x),
     )
     _SYMBOLIC = (_ca.SX, _ca.MX, _ca.DM)
 else:  # pragma: no cover

@@ -1,8 +1,14 @@
-"""Command line: ``mtg-envs demo`` (pendulum demonstration), ``mtg-envs bench``."""
+"""Command line of mtg_envs.
+
+``demo``: the pendulum demonstration; ``bench``: env throughput; ``data fetch``/``data
+path``: the subject01 example data; ``convert-osim``: .osim -> MJCF; ``gait-id``: our
+inverse dynamics of the HAT model against OpenSim's on subject01.
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 
@@ -18,6 +24,23 @@ def main(argv=None) -> int:
     bench = sub.add_parser("bench", help="environment steps per second, as ratios to "
                            "InvertedPendulum-v5 measured in the same run")
     bench.add_argument("--seconds", type=float, default=2.0, help="timed seconds per env")
+    data = sub.add_parser("data", help="the subject01 example data")
+    data_sub = data.add_subparsers(dest="data_command", required=True)
+    fetch = data_sub.add_parser("fetch", help="download the files (sha256-checked) into the "
+                                "cache, or into --dest")
+    fetch.add_argument("--dest", help="target folder (default: the user cache)")
+    fetch.add_argument("--base-url", help="download from this URL prefix instead of the "
+                       "pinned upstream (e.g. a mirror)")
+    fetch.add_argument("--force", action="store_true", help="download even if present")
+    data_sub.add_parser("path", help="print the folder the data are read from")
+    conv = sub.add_parser("convert-osim", help="write <name>_body.xml, <name>.xml (torque "
+                          "driven) and <name>_mtg.xml from a gait10dof18musc-family .osim")
+    conv.add_argument("osim", help="the .osim file")
+    conv.add_argument("--out", default=".", help="output folder")
+    conv.add_argument("--name", default="hat2d", help="model name (file prefix)")
+    gid = sub.add_parser("gait-id", help="inverse dynamics of hat2d.xml on subject01 "
+                         "against OpenSim's ID: RMSE table, JSON and figure")
+    gid.add_argument("--out", default="out/gait_id", help="output folder")
     args = parser.parse_args(argv)
 
     if args.command == "demo":
@@ -28,6 +51,24 @@ def main(argv=None) -> int:
         from .bench import run_benchmark
 
         run_benchmark(seconds=args.seconds)
+    elif args.command == "data":
+        from . import data as data_mod
+
+        if args.data_command == "fetch":
+            kwargs = {"base_url": args.base_url} if args.base_url else {}
+            paths = data_mod.fetch(args.dest, force=args.force, **kwargs)
+            print(os.path.dirname(next(iter(paths.values()))))
+        else:
+            print(data_mod.data_dir())
+    elif args.command == "convert-osim":
+        from .models import convert
+
+        for path in convert(args.osim, args.out, name=args.name):
+            print(f"wrote {path}")
+    elif args.command == "gait-id":
+        from .gait_report import run_gait_id
+
+        run_gait_id(args.out)
     return 0
 
 

@@ -1,0 +1,144 @@
+"""Getting the subject01 example data: download with checksums, or a local folder.
+
+The files are OpenSim's public gait10dof18musc example (CC BY 3.0; credit: Ajay Seth,
+Delp et al. 1990, Anderson & Pandy 1999/2001, Yamaguchi & Zajac 1989, the OpenSim
+project), pinned to one commit of opensim-org/opensim-models.
+
+One setting chooses where they are read from: the environment variable
+``MTG_ENVS_DATA`` names a folder holding them; without it they live in the user cache
+(``$XDG_CACHE_HOME/mtg_envs/opensim-gait10dof18musc``, default ``~/.cache/...``), where
+:func:`fetch` (``mtg-envs data fetch``) downloads them. Every file is checked against
+its sha256; a download is written to a temporary name and renamed only once verified,
+so a failed or corrupted download never leaves a file behind.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import sys
+import tempfile
+import urllib.request
+
+ENV_VAR = "MTG_ENVS_DATA"
+COMMIT = "20a888b9655e73fb84963d6e03eee3752cf6074b"
+BASE_URL = ("https://raw.githubusercontent.com/opensim-org/opensim-models/"
+            f"{COMMIT}/Pipelines/Gait10dof18musc/OutputReference/")
+
+#: file name -> (path under BASE_URL, sha256)
+SUBJECT01 = {
+    "subject01.osim": ("subject01.osim",
+                       "e85ef0d31577f2d027b579a64f3455eb8b9887a024835ef6b9108bf023ecc468"),
+    "gait10dof18musc.osim": ("gait10dof18musc.osim",
+                             "8556e96f1aa453759e17bc446d81490b2fb8cae9e359087f116cc641248e90be"),
+    "subject01_walk_IK.mot": ("IK/subject01_walk_IK.mot",
+                              "10a3877abacf8c35049532d018b2bdfac7623234c8f1ce9f7a68f007f2c7c976"),
+    "subject01_walk_ID.sto": ("ID/Results/subject01_walk_ID.sto",
+                              "4cf120373352a471b6c67de69c7c631ede488ab71a0bc595008e441add9019df"),
+    "subject01_walk_grf.mot": ("ExperimentalData/subject01_walk_grf.mot",
+                               "c3b5b46c64e958832f402687c328ca0f6fe132ebd8ccdf613600c5422d4a2a81"),
+    "subject01_walk_grf.xml": ("ExperimentalData/subject01_walk_grf.xml",
+                               "307816039e06346094cb0b0d0d6d176935761c02c9fef34a17cfbd57a7882d22"),
+    "subject01_walk.trc": ("ExperimentalData/subject01_walk.trc",
+                           "b7ff1d0fee39a6b035f898b38c55d4f58ac3c941be5f83c3b4849e9bc5f9aad4"),
+}
+
+
+class ChecksumError(RuntimeError):
+    """A file's sha256 differs from the pinned one."""
+
+
+class DataNotFoundError(FileNotFoundError):
+    """The data folder lacks a file; the message says how to get it."""
+
+
+def cache_dir() -> str:
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(root, "mtg_envs", "opensim-gait10dof18musc")
+
+
+def data_dir() -> str:
+    """The folder the data are read from: ``$MTG_ENVS_DATA`` if set, else the cache."""
+    path = os.environ.get(ENV_VAR)
+    if path:
+        if not os.path.isdir(path):
+            raise DataNotFoundError(f"{ENV_VAR}={path!r} is not a folder")
+        return os.path.abspath(path)
+    return cache_dir()
+
+
+def sha256(path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def data_path(name: str, verify: bool = True) -> str:
+    """Absolute path of one subject01 file in :func:`data_dir`, checksum verified."""
+    if name not in SUBJECT01:
+        raise KeyError(f"unknown data file {name!r}; known: {sorted(SUBJECT01)}")
+    path = os.path.join(data_dir(), name)
+    if not os.path.isfile(path):
+        how = (f"the folder {ENV_VAR} names" if os.environ.get(ENV_VAR) else
+               "the cache; run `mtg-envs data fetch` (or set "
+               f"{ENV_VAR} to a folder that holds the files)")
+        raise DataNotFoundError(f"{name} is not in {os.path.dirname(path)} ({how})")
+    if verify:
+        got = sha256(path)
+        if got != SUBJECT01[name][1]:
+            raise ChecksumError(f"{path}: sha256 {got} differs from the pinned "
+                                f"{SUBJECT01[name][1]}; the file is not the published one")
+    return path
+
+
+def fetch(dest: str | None = None, base_url: str = BASE_URL, names=None, force=False,
+          progress=True) -> dict:
+    """Download the subject01 files into ``dest`` (default: the cache); return their paths.
+
+    Files already present with the right checksum are kept (unless ``force``).
+    Raises :class:`ChecksumError` (and leaves no file) if a download does not match.
+    """
+    dest = dest or cache_dir()
+    os.makedirs(dest, exist_ok=True)
+    names = list(SUBJECT01) if names is None else list(names)
+    out = {}
+    for i, name in enumerate(names, 1):
+        rel, digest = SUBJECT01[name]
+        path = os.path.join(dest, name)
+        if not force and os.path.isfile(path) and sha256(path) == digest:
+            if progress:
+                print(f"[{i}/{len(names)}] {name}: present, checksum ok", file=sys.stderr)
+            out[name] = path
+            continue
+        url = base_url.rstrip("/") + "/" + rel
+        if progress:
+            print(f"[{i}/{len(names)}] {name}: downloading {url}", file=sys.stderr)
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", dir=dest)
+        try:
+            h = hashlib.sha256()
+            with os.fdopen(fd, "wb") as f, urllib.request.urlopen(url, timeout=60) as r:
+                for chunk in iter(lambda: r.read(1 << 16), b""):
+                    h.update(chunk)
+                    f.write(chunk)
+            if h.hexdigest() != digest:
+                raise ChecksumError(f"{url}: sha256 {h.hexdigest()} differs from the pinned "
+                                    f"{digest}; nothing was saved")
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+        out[name] = path
+    return out
+
+
+def subject01_trial(cutoff=6.0, threshold=20.0):
+    """The subject01 walking trial (coordinates, GRF, OpenSim ID) from :func:`data_dir`."""
+    from .trial import GaitTrial
+
+    return GaitTrial.from_files(data_path("subject01_walk_IK.mot"),
+                                data_path("subject01_walk_grf.mot"),
+                                data_path("subject01_walk_grf.xml"),
+                                data_path("subject01_walk_ID.sto"),
+                                cutoff=cutoff, threshold=threshold, name="subject01_walk")

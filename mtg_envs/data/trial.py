@@ -1,0 +1,203 @@
+"""A gait trial: coordinates, their derivatives, ground reaction forces, ID torques.
+
+Built from OpenSim files: a coordinates ``.mot``/``.sto`` (IK output), a GRF ``.mot``
+with its ExternalLoads ``.xml``, and optionally an inverse-dynamics ``.sto``.
+
+Processing, following OpenSim's Inverse Dynamics tool:
+
+* coordinates are converted to SI (rad, m) and low-pass filtered at ``cutoff`` Hz
+  (default 6) with a zero-lag 3rd-order Butterworth filter run forwards and backwards,
+  the ends padded by odd reflection of half the samples; ``cutoff=None`` skips it;
+* velocities and accelerations are the derivatives of a quintic interpolating spline
+  through the filtered samples, evaluated on the coordinates' time grid;
+* the GRF are *not* filtered (filtering them at 6 Hz raised the ID torque error
+  against OpenSim's to up to 3.6 N m); they are linearly resampled onto the same grid.
+
+All vectors are in OpenSim's ground frame (x forward, y up, z right).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.interpolate import make_interp_spline
+from scipy.signal import butter, filtfilt
+
+from .external_loads import read_external_loads
+from .storage import coordinates_in_radians, read_storage
+
+
+@dataclass(frozen=True)
+class FootLoad:
+    """Ground reaction on one body: force (N), centre of pressure (m), free moment (N m).
+
+    Each is ``(n, 3)`` in the ground frame.
+    """
+
+    body: str
+    force: np.ndarray
+    point: np.ndarray
+    torque: np.ndarray
+
+    def _take(self, idx):
+        return FootLoad(self.body, self.force[idx], self.point[idx], self.torque[idx])
+
+
+@dataclass(frozen=True)
+class GaitEvents:
+    """Heel strikes and toe offs (s) of one foot, from the vertical GRF."""
+
+    heel_strikes: tuple
+    toe_offs: tuple
+
+
+@dataclass(frozen=True)
+class GaitTrial:
+    """Coordinates and loads of a trial on one time grid.
+
+    Attributes:
+        name: label of the trial.
+        time: s, ``(n,)``.
+        coordinate_names: OpenSim coordinate names, the column order of q.
+        q, qdot, qddot: coordinates (rad or m), their velocities and accelerations.
+        loads: ``{body: FootLoad}`` (e.g. ``calcn_r``, ``calcn_l``).
+        id_torques: ``(n, ncoord)`` generalized forces of an OpenSim ID file (N m / N),
+            or None.
+        events: ``{body: GaitEvents}`` found on the raw GRF.
+        threshold: vertical force threshold of the events, N.
+    """
+
+    name: str
+    time: np.ndarray
+    coordinate_names: tuple
+    q: np.ndarray
+    qdot: np.ndarray
+    qddot: np.ndarray
+    loads: dict
+    id_torques: np.ndarray | None
+    events: dict
+    threshold: float
+
+    @classmethod
+    def from_files(cls, coordinates, grf, external_loads, inverse_dynamics=None, *,
+                   cutoff: float | None = 6.0, threshold: float = 20.0, name=None):
+        """Load a trial. ``grf`` may be None to use the ExternalLoads' ``datafile``."""
+        table = read_storage(coordinates)
+        coords = coordinates_in_radians(table)
+        names = tuple(coords)
+        t = table.time
+        q = np.column_stack([coords[n] for n in names])
+        if len(t) < 8:
+            raise ValueError(f"{coordinates}: {len(t)} frames are too few for a trial")
+        if cutoff is not None:
+            q = lowpass(q, t, cutoff)
+        spline = make_interp_spline(t, q, k=5)
+        qdot, qddot = spline.derivative(1)(t), spline.derivative(2)(t)
+
+        spec = read_external_loads(external_loads)
+        grf_path = grf if grf is not None else spec.datafile
+        if grf_path is None:
+            raise ValueError(f"{external_loads} names no datafile: pass the GRF file")
+        grf_table = read_storage(grf_path)
+        if grf_table.time[0] > t[0] + 1e-9 or grf_table.time[-1] < t[-1] - 1e-9:
+            raise ValueError(f"{grf_path} covers {grf_table.time[0]}-{grf_table.time[-1]} s, "
+                             f"less than the coordinates' {t[0]}-{t[-1]} s")
+        loads, events = {}, {}
+        for f in spec.forces:
+            if f.force_expressed_in != "ground" or f.point_expressed_in != "ground":
+                raise ValueError(f"{external_loads}: force {f.name!r} is not expressed in "
+                                 "ground; only ground-expressed forces and points are read")
+
+            def cols(names_):
+                return np.column_stack([grf_table.column(c) for c in names_])
+
+            raw_force = cols(f.force_columns)
+            loads[f.body] = FootLoad(
+                f.body, _resample(grf_table.time, raw_force, t),
+                _resample(grf_table.time, cols(f.point_columns), t),
+                _resample(grf_table.time, cols(f.torque_columns), t) if f.torque_columns
+                else np.zeros((len(t), 3)))
+            events[f.body] = detect_events(grf_table.time, raw_force[:, 1], threshold)
+
+        id_torques = None
+        if inverse_dynamics is not None:
+            idt = read_storage(inverse_dynamics)
+            cols_ = []
+            for n in names:
+                for suffix in ("_moment", "_force", ""):
+                    if n + suffix in idt:
+                        cols_.append(np.interp(t, idt.time, idt.column(n + suffix)))
+                        break
+                else:
+                    raise ValueError(f"{inverse_dynamics}: no column for coordinate {n!r} "
+                                     f"({n}_moment or {n}_force)")
+            id_torques = np.column_stack(cols_)
+        return cls(name=name or str(coordinates), time=t, coordinate_names=names, q=q,
+                   qdot=qdot, qddot=qddot, loads=loads, id_torques=id_torques, events=events,
+                   threshold=threshold)
+
+    # --- selection -----------------------------------------------------------------
+    def window(self, start: float, end: float) -> "GaitTrial":
+        """The frames with ``start <= t <= end`` (derivatives from the whole trial)."""
+        idx = np.flatnonzero((self.time >= start - 1e-9) & (self.time <= end + 1e-9))
+        if len(idx) < 2:
+            raise ValueError(f"window {start}-{end} s holds fewer than two frames of "
+                             f"{self.time[0]}-{self.time[-1]} s")
+        return replace(self, time=self.time[idx], q=self.q[idx], qdot=self.qdot[idx],
+                       qddot=self.qddot[idx],
+                       loads={k: v._take(idx) for k, v in self.loads.items()},
+                       id_torques=None if self.id_torques is None else self.id_torques[idx])
+
+    def gait_cycle(self, body="calcn_r", index=0, fraction=1.0) -> "GaitTrial":
+        """Heel strike ``index`` of ``body`` to the next one, or its first ``fraction``."""
+        if body not in self.events:
+            raise KeyError(f"no GRF on {body!r}; loaded bodies are {sorted(self.events)}")
+        hs = self.events[body].heel_strikes
+        if index + 1 >= len(hs):
+            raise ValueError(f"{body} has {len(hs)} heel strikes {hs}: no complete cycle "
+                             f"number {index}")
+        if not 0 < fraction <= 1:
+            raise ValueError(f"fraction must be in (0, 1], got {fraction}")
+        start, end = hs[index], hs[index + 1]
+        return self.window(start, start + fraction * (end - start))
+
+    def column(self, name):
+        """Index of a coordinate in q's columns."""
+        try:
+            return self.coordinate_names.index(name)
+        except ValueError:
+            raise KeyError(f"no coordinate {name!r}; the trial has {self.coordinate_names}") \
+                from None
+
+
+def lowpass(x, t, cutoff, order=3):
+    """Zero-lag Butterworth low-pass of the columns of x sampled at times t (uniform)."""
+    dt = np.diff(t)
+    if np.max(np.abs(dt - dt.mean())) > 1e-3 * dt.mean():
+        raise ValueError("low-pass filtering needs uniformly sampled data")
+    fs = 1.0 / dt.mean()
+    if not 0 < cutoff < fs / 2:
+        raise ValueError(f"cutoff {cutoff} Hz must lie below the Nyquist frequency {fs / 2} Hz")
+    b, a = butter(order, cutoff / (fs / 2))
+    return filtfilt(b, a, x, axis=0, padtype="odd", padlen=min(len(t) // 2, len(t) - 1))
+
+
+def _resample(t_src, x, t):
+    return np.column_stack([np.interp(t, t_src, x[:, i]) for i in range(x.shape[1])])
+
+
+def detect_events(t, fy, threshold=20.0) -> GaitEvents:
+    """Heel strikes (rising) and toe offs (falling) where the vertical force crosses threshold.
+
+    The crossing times are interpolated linearly between samples; a contact already
+    present at the first sample is not a heel strike.
+    """
+    on = fy > threshold
+    hs, to = [], []
+    for i in np.flatnonzero(on[1:] != on[:-1]):
+        # linear interpolation of the crossing between samples i and i + 1
+        frac = (threshold - fy[i]) / (fy[i + 1] - fy[i])
+        tc = float(t[i] + frac * (t[i + 1] - t[i]))
+        (hs if on[i + 1] else to).append(tc)
+    return GaitEvents(tuple(hs), tuple(to))

@@ -1,0 +1,59 @@
+"""Inverse dynamics of a :class:`~mtg_envs.data.trial.GaitTrial` on an MJCF model.
+
+Maps the trial's OpenSim coordinates onto the model's degrees of freedom by name and
+its ground reactions (OpenSim ground frame) into MuJoCo's world frame with the
+converter's rotation, then evaluates :func:`~mtg_envs.dynamics.rnea.inverse_dynamics`
+on every frame. ``compare_with_opensim`` gives the RMSE (thesis eq. 9) against the
+trial's OpenSim ID torques.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from ..models.osim_to_mjcf import R_WORLD
+from .rnea import inverse_dynamics
+
+
+def dof_order(trial, model: mujoco.MjModel) -> np.ndarray:
+    """Column of the trial's q for each model dof (model order); error if any is missing."""
+    cols = []
+    for j in range(model.njnt):
+        name = model.joint(j).name
+        if name not in trial.coordinate_names:
+            raise ValueError(f"model joint {name!r} has no coordinate in trial {trial.name}; "
+                             f"it has {trial.coordinate_names}")
+        cols.append(trial.coordinate_names.index(name))
+    return np.array(cols)
+
+
+def trial_inverse_dynamics(trial, model: mujoco.MjModel) -> np.ndarray:
+    """Generalized forces ``(n_frames, nv)`` that reproduce the trial with its GRF."""
+    cols = dof_order(trial, model)
+    bodies = tuple(trial.loads)
+    fun = inverse_dynamics(model, bodies)
+    n = len(trial.time)
+    F = np.stack([trial.loads[b].force @ R_WORLD.T for b in bodies], axis=2)   # n, 3, nb
+    P = np.stack([trial.loads[b].point @ R_WORLD.T for b in bodies], axis=2)
+    T = np.stack([trial.loads[b].torque @ R_WORLD.T for b in bodies], axis=2)
+    mapped = fun.map(n)
+    tau = mapped(trial.q[:, cols].T, trial.qdot[:, cols].T, trial.qddot[:, cols].T,
+                 np.hstack(list(F)), np.hstack(list(P)), np.hstack(list(T)))
+    return np.asarray(tau).T
+
+
+def rmse(x, ref, axis=0):
+    """Root mean square error over frames (thesis eq. 9)."""
+    return np.sqrt(np.mean((np.asarray(x) - np.asarray(ref)) ** 2, axis=axis))
+
+
+def compare_with_opensim(trial, model: mujoco.MjModel) -> dict:
+    """RMSE per coordinate between our ID and the trial's OpenSim ID torques (N m or N)."""
+    if trial.id_torques is None:
+        raise ValueError(f"trial {trial.name} has no inverse-dynamics file to compare with")
+    cols = dof_order(trial, model)
+    ours = trial_inverse_dynamics(trial, model)
+    theirs = trial.id_torques[:, cols]
+    names = [model.joint(j).name for j in range(model.njnt)]
+    return {n: float(e) for n, e in zip(names, rmse(ours, theirs))}

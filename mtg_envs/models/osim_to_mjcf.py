@@ -1,0 +1,364 @@
+"""Convert a planar gait10dof18musc-family ``.osim`` model into MJCF.
+
+What is kept: every body with its mass, centre of mass and inertia; every joint's
+parent/child offset frames; coordinates (named as in OpenSim) with their ranges.
+
+* ``PinJoint`` -> hinge about the joint frames' z axis; ``WeldJoint`` -> a child body
+  without joints (so ``calcn_*`` keeps its name for the GRF, the toes are welded).
+* The ground-pelvis ``CustomJoint`` (identity functions of tx, ty, tilt and constants)
+  -> two slides and a hinge, translations first, as OpenSim's SpatialTransform applies.
+* The knee ``CustomJoint`` (rotation about z with spline-coupled translations) -> a
+  hinge about a *fixed* axis through the least-squares centre of the tibia's motion over
+  ``knee_fit_range`` (as OpenSim Moco's 2D_gait.osim approximates it): the point ``c``
+  (femur frame) and ``c_t`` (tibia frame) minimising
+  ``sum |p(q) + R(q) c_t - c|^2`` over the range. The RMS of the residual (about 1 mm
+  for subject01 over walking's knee range) is written into the MJCF as a comment.
+
+Frames: all bodies keep OpenSim's body frames; the root body is rotated by +90 deg about
+x so that OpenSim's y (up) becomes MuJoCo's z and OpenSim's z (right) MuJoCo's -y.
+Joint axes are then MuJoCo's -y, and all coordinate signs are OpenSim's.
+
+Contact: a heel and a toe sphere per foot (for simulation with ground contact; off in
+inverse dynamics). Visual geoms are capsules between joint centres.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .osim import Joint, OsimFormatError, OsimModel, read_osim
+
+#: OpenSim (y up) -> MuJoCo (z up): +90 deg about x.
+R_WORLD = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+#: Knee range of walking over which the fixed knee axis is fitted, rad
+#: (subject01's knee_angle spans about -1.2 to 0 rad in gait).
+KNEE_FIT_RANGE = (-1.25, 0.05)
+
+
+@dataclass(frozen=True)
+class ContactSphere:
+    body: str
+    pos: tuple   # m, in the body frame (OpenSim axes)
+    radius: float
+    name: str
+
+
+def default_contacts(side):
+    """Heel and toe spheres of one foot (``side`` is ``"r"`` or ``"l"``).
+
+    Placed in the calcn_/toes_ frames of gait10dof18musc so that, in subject01's
+    walking (IK coordinates), their lowest points lie within about 2 mm of the floor
+    while the foot is loaded (mean heel 12 mm, toe 3 mm above it in right stance).
+    """
+    return (ContactSphere(f"calcn_{side}", (0.02, -0.015, 0.0), 0.03, f"heel_{side}"),
+            ContactSphere(f"toes_{side}", (0.05, -0.02, 0.0), 0.02, f"toe_{side}"))
+
+
+def _quat(R):
+    """Unit quaternion (w, x, y, z) of a rotation matrix."""
+    w = np.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+    x = np.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2
+    y = np.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2
+    z = np.sqrt(max(0.0, 1 - R[0, 0] - R[1, 1] + R[2, 2])) / 2
+    x = np.copysign(x, R[2, 1] - R[1, 2])
+    y = np.copysign(y, R[0, 2] - R[2, 0])
+    z = np.copysign(z, R[1, 0] - R[0, 1])
+    return np.array([w, x, y, z])
+
+
+def _v(x):
+    return " ".join(f"{float(a):.10g}" for a in x)
+
+
+def _rot_z(q):
+    c, s = np.cos(q), np.sin(q)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def fit_fixed_axis(joint: Joint, fit_range=KNEE_FIT_RANGE, n=200):
+    """Least-squares fixed rotation centre of a coupled CustomJoint (rotation about z).
+
+    ``fit_range`` is ``(low, high)`` (``n`` evenly spaced angles) or the angles themselves
+    (e.g. the knee angles of a trial, weighting the fit as the motion visits them).
+
+    Returns ``(coordinate, c, c_t, rms)``: the coordinate, the centre in the parent
+    offset frame, the same point in the child offset frame (m) and the RMS residual (m).
+    """
+    rot = [a for a in joint.transform if a.name.startswith("rotation") and a.coordinate]
+    if len(rot) != 1 or not rot[0].function.is_identity or not np.allclose(rot[0].axis, [0, 0, 1]):
+        raise OsimFormatError(f"joint {joint.name!r}: a coupled CustomJoint needs exactly one "
+                              "rotation, about z, equal to its coordinate")
+    coord = rot[0].coordinate
+    q = np.linspace(*fit_range, n) if len(fit_range) == 2 else np.asarray(fit_range, float)
+    n = len(q)
+    p = np.zeros((n, 3))
+    for ax in joint.transform:
+        if ax.name.startswith("translation"):
+            p += np.outer(ax.function(q), ax.axis / np.linalg.norm(ax.axis))
+    # unknowns (c_t x, c_t y, c x, c y):  R(q) c_t - c = -p(q)
+    A = np.zeros((2 * n, 4))
+    b = np.zeros(2 * n)
+    for i, qi in enumerate(q):
+        R = _rot_z(qi)[:2, :2]
+        A[2 * i:2 * i + 2, :2] = R
+        A[2 * i:2 * i + 2, 2:] = -np.eye(2)
+        b[2 * i:2 * i + 2] = -p[i, :2]
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    resid = A @ sol - b
+    rms = float(np.sqrt(np.mean(resid.reshape(n, 2) ** 2) * 2))
+    z = float(np.mean(p[:, 2]))
+    c = np.array([sol[2], sol[3], z])
+    c_t = np.array([sol[0], sol[1], 0.0])
+    return coord, c, c_t, rms
+
+
+class _Writer:
+    def __init__(self, model: OsimModel, knee_fit_range, contacts):
+        self.m = model
+        self.fit_range = knee_fit_range
+        self.contacts = contacts
+        self.children = {}
+        for j in model.joints:
+            self.children.setdefault(j.parent.body, []).append(j)
+        self.notes = []
+        self.coordinates = []
+
+    def joint_xml(self, joint: Joint, indent, record=True):
+        """Placement of the child body (pos, R in parent body) and its joint elements.
+
+        With ``record`` the joint's coordinates and fit notes are recorded (once per joint).
+        """
+        Rp, tp = joint.parent.rotation, joint.parent.translation
+        Rc, tc = joint.child.rotation, joint.child.translation
+        R = Rp @ Rc.T
+        d = np.zeros(3)
+        joints = []
+        pad = " " * indent
+        rng = {c.name: c.range for c in joint.coordinates}
+
+        def hinge(name, axis_c, pos_c):
+            lo, hi = rng[name]
+            if record:
+                self.coordinates.append(name)
+            joints.append(f'{pad}<joint name="{name}" type="hinge" axis="{_v(axis_c)}" '
+                          f'pos="{_v(pos_c)}" range="{lo:.8g} {hi:.8g}"/>')
+
+        def slide(name, axis_c):
+            lo, hi = rng[name]
+            if record:
+                self.coordinates.append(name)
+            joints.append(f'{pad}<joint name="{name}" type="slide" axis="{_v(axis_c)}" '
+                          f'range="{lo:.8g} {hi:.8g}"/>')
+
+        if joint.kind == "WeldJoint":
+            pass
+        elif joint.kind == "PinJoint":
+            (coord,) = joint.coordinates
+            hinge(coord.name, Rc @ np.array([0.0, 0.0, 1.0]), tc)
+        elif joint.kind == "CustomJoint":
+            coupled = any(a.name.startswith("translation") and a.coordinate and
+                          not a.function.is_identity for a in joint.transform)
+            if coupled:
+                coord, c, c_t, rms = fit_fixed_axis(joint, self.fit_range)
+                d = c - c_t
+                hinge(coord, Rc @ np.array([0.0, 0.0, 1.0]), tc + Rc @ c_t)
+                if record:
+                    lo, hi = float(np.min(self.fit_range)), float(np.max(self.fit_range))
+                    self.notes.append(f"{joint.name}: fixed axis at {_v(c)} (parent frame), "
+                                      f"fitted over {coord} in [{lo:.4g}, {hi:.4g}] rad, "
+                                      f"RMS residual {rms * 1000:.2f} mm")
+            else:
+                trans = [a for a in joint.transform if a.name.startswith("translation")]
+                rots = [a for a in joint.transform if a.name.startswith("rotation")]
+                for a in trans + rots:
+                    if a.coordinate is None:
+                        if a.function.constant is None:
+                            raise OsimFormatError(f"{joint.name}: {a.name} has no coordinate "
+                                                  "and is not constant")
+                        if a.name.startswith("rotation") and a.function.constant != 0:
+                            raise OsimFormatError(f"{joint.name}: constant rotations are not "
+                                                  "supported")
+                        if a.name.startswith("translation"):
+                            d = d + a.function.constant * a.axis
+                    elif not a.function.is_identity:
+                        raise OsimFormatError(f"{joint.name}: {a.name} is not the identity of "
+                                              f"{a.coordinate}; unsupported")
+                for a in trans:
+                    if a.coordinate:
+                        slide(a.coordinate, Rc @ a.axis)
+                for a in rots:
+                    if a.coordinate:
+                        hinge(a.coordinate, Rc @ a.axis, tc)
+        else:
+            raise OsimFormatError(f"joint {joint.name!r}: unsupported joint type {joint.kind}")
+        pos = tp + Rp @ d - R @ tc
+        return pos, R, joints
+
+    def body_xml(self, joint: Joint, indent, root=False):
+        b = self.m.bodies.get(joint.child.body)
+        if b is None:
+            raise OsimFormatError(f"joint {joint.name!r}: unknown child body {joint.child.body!r}")
+        pos, R, joints = self.joint_xml(joint, indent + 2)
+        if root:
+            pos, R = R_WORLD @ pos, R_WORLD @ R
+        pad = " " * indent
+        lines = [f'{pad}<body name="{b.name}" pos="{_v(pos)}" quat="{_v(_quat(R))}">']
+        if root:
+            lines.append(f'{pad}  <camera name="track" mode="trackcom" pos="0 0.05 2.6" '
+                         'xyaxes="1 0 0 0 1 0"/>')
+        lines += joints
+        lines.append(f'{pad}  <inertial pos="{_v(b.com)}" mass="{b.mass:.10g}" '
+                     f'fullinertia="{_v(b.inertia)}"/>')
+        lines += self.geoms(b.name, indent + 2)
+        for child in self.children.get(b.name, []):
+            lines += self.body_xml(child, indent + 2)
+        lines.append(f"{pad}</body>")
+        return lines
+
+    def geoms(self, body, indent):
+        pad = " " * indent
+        out = []
+        for child in self.children.get(body, []):
+            pos, _, _ = self.joint_xml(child, 0, record=False)
+            if np.linalg.norm(pos) > 0.02:
+                out.append(f'{pad}<geom class="bone" type="capsule" fromto="0 0 0 {_v(pos)}"/>')
+        b = self.m.bodies[body]
+        if body == "torso":
+            out.append(f'{pad}<geom class="bone" type="capsule" size="0.07" '
+                       f'fromto="0 0 0 {_v(2 * b.com)}"/>')
+            out.append(f'{pad}<geom class="bone" type="sphere" size="0.1" pos="{_v(2.1 * b.com)}"/>')
+        if body.startswith("toes") or (body.startswith("calcn") and not self.children.get(body)):
+            out.append(f'{pad}<geom class="bone" type="capsule" size="0.02" '
+                       f'fromto="0 0 0 {_v(2 * b.com)}"/>')
+        for s in self.contacts:
+            if s.body == body:
+                out.append(f'{pad}<geom name="{s.name}" class="contact" type="sphere" '
+                           f'size="{s.radius}" pos="{_v(s.pos)}"/>')
+        return out
+
+
+def osim_to_mjcf(osim_path, name="hat2d", knee_fit_range=KNEE_FIT_RANGE, contacts=None):
+    """Return the MJCF text of the model's bodies and joints (no actuators).
+
+    Args:
+        osim_path: the ``.osim`` file (OpenSim 4 format).
+        name: model name.
+        knee_fit_range: coordinate range (rad) over which coupled joints are fitted.
+        contacts: contact spheres; default :func:`default_contacts` for both feet.
+    Returns:
+        ``(mjcf_text, coordinate_names)``.
+    """
+    model = read_osim(osim_path)
+    if contacts is None:
+        contacts = default_contacts("r") + default_contacts("l")
+    w = _Writer(model, knee_fit_range, contacts)
+    roots = w.children.get("ground", [])
+    if len(roots) != 1:
+        raise OsimFormatError(f"{osim_path}: expected one joint to ground, found {len(roots)}")
+    tree = w.body_xml(roots[0], 4, root=True)
+    g = R_WORLD @ model.gravity
+    src = os.path.basename(osim_path)
+    notes = "\n".join(f"     {n}" for n in w.notes)
+    text = f"""<!-- {name}: generated by mtg_envs.models.osim_to_mjcf from {src}
+     (model {model.name!r}). Do not edit by hand: regenerate with
+     `mtg-envs convert-osim`. Coordinates, signs and body frames are OpenSim's; the root is
+     rotated so that MuJoCo's z is up (OpenSim y) and joint axes are MuJoCo's -y.
+{notes}
+-->
+<mujoco>
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.002" gravity="{_v(g)}" integrator="implicitfast"/>
+  <visual>
+    <global offwidth="640" offheight="480"/>
+  </visual>
+  <default>
+    <default class="bone">
+      <geom size="0.03" rgba="0.85 0.8 0.72 1" contype="0" conaffinity="0" group="1" mass="0"/>
+    </default>
+    <default class="contact">
+      <geom rgba="0.3 0.5 0.8 0.6" contype="1" conaffinity="0" condim="3" friction="0.9 0.005 0.0001"
+            solref="0.01 1" mass="0" group="2"/>
+    </default>
+  </default>
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1=".55 .7 .85" rgb2=".95 .97 1" width="256" height="256"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1=".82 .85 .88" rgb2=".72 .75 .8" width="300" height="300"/>
+    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>
+  </asset>
+  <worldbody>
+    <light pos="0 -3 4" dir="0 0.6 -0.8" directional="true"/>
+    <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="0" conaffinity="1" condim="3" friction="0.9 0.005 0.0001"/>
+{chr(10).join(tree)}
+  </worldbody>
+</mujoco>
+"""
+    return text, tuple(w.coordinates)
+
+
+def actuated_mjcf(body_file, name, joints, kind, peak_torque=250.0, residuals=None):
+    """MJCF that includes ``body_file`` and adds actuators.
+
+    ``kind="torque"``: one motor ``<joint>_motor`` per joint, ctrlrange +-peak_torque N m.
+    ``kind="mtg"``: motors ``<joint>_flexor`` and ``<joint>_extensor`` (ctrl = MTG torque,
+    unlimited, see mtg_envs.actuation). ``residuals``: pelvis residual actuators
+    ``<coordinate>_residual`` with ``{coordinate: peak}``; they come last.
+    """
+    lines = []
+    for j in joints:
+        if kind == "torque":
+            lines.append(f'    <motor name="{j}_motor" joint="{j}" gear="1" '
+                         f'ctrlrange="{-peak_torque:g} {peak_torque:g}"/>')
+        elif kind == "mtg":
+            lines.append(f'    <motor name="{j}_flexor" joint="{j}" gear="1" ctrllimited="false"/>')
+            lines.append(f'    <motor name="{j}_extensor" joint="{j}" gear="1" ctrllimited="false"/>')
+        else:
+            raise ValueError(f"kind must be 'torque' or 'mtg', got {kind!r}")
+    for coord, peak in (residuals or {}).items():
+        lines.append(f'    <motor name="{coord}_residual" joint="{coord}" gear="1" '
+                     f'ctrlrange="{-peak:g} {peak:g}"/>')
+    what = ("torque-driven: one motor per joint" if kind == "torque" else
+            "MTG-driven: a flexor and an extensor motor per joint, driven by mtg_envs.actuation")
+    body = "\n".join(lines)
+    return f"""<!-- {name}: {what}, plus pelvis residual actuators. Generated by
+     mtg_envs.models.osim_to_mjcf (`mtg-envs convert-osim`). -->
+<mujoco model="{name}">
+  <include file="{body_file}"/>
+  <actuator>
+{body}
+  </actuator>
+</mujoco>
+"""
+
+
+#: Pelvis residual actuators: peak force (N) / moment (N m).
+RESIDUALS = {"pelvis_tx": 1000.0, "pelvis_ty": 2000.0, "pelvis_tilt": 500.0}
+
+
+def convert(osim_path, out_dir, name="hat2d", actuated_joints=None, **kwargs):
+    """Write ``<name>_body.xml``, ``<name>.xml`` (torque) and ``<name>_mtg.xml`` to out_dir.
+
+    Returns the list of written paths.
+    """
+    from ..mtg import HAT2D
+
+    text, coords = osim_to_mjcf(osim_path, name=name, **kwargs)
+    if actuated_joints is None:
+        actuated_joints = [j for j in HAT2D.joint_names if j in coords]
+    os.makedirs(out_dir, exist_ok=True)
+    body_file = f"{name}_body.xml"
+    files = {body_file: text,
+             f"{name}.xml": actuated_mjcf(body_file, name, actuated_joints, "torque",
+                                          residuals=RESIDUALS),
+             f"{name}_mtg.xml": actuated_mjcf(body_file, f"{name}_mtg", actuated_joints, "mtg",
+                                              residuals=RESIDUALS)}
+    paths = []
+    for fname, content in files.items():
+        path = os.path.join(out_dir, fname)
+        with open(path, "w") as f:
+            f.write(content)
+        paths.append(path)
+    return paths

@@ -21,6 +21,8 @@ def main(argv=None) -> int:
     demo.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     demo.add_argument("--presets", nargs="+", default=["I", "II", "III", "IV"],
                       help="thesis simulations to run (I II III IV)")
+    demo.add_argument("--no-gait", action="store_true",
+                      help="skip the HAT inverse-dynamics check on subject01")
     bench = sub.add_parser("bench", help="environment steps per second, as ratios to "
                            "InvertedPendulum-v5 measured in the same run")
     bench.add_argument("--seconds", type=float, default=2.0, help="timed seconds per env")
@@ -46,7 +48,7 @@ def main(argv=None) -> int:
     if args.command == "demo":
         from .demo import run_demo
 
-        run_demo(args.out, tuple(args.presets))
+        run_demo(args.out, tuple(args.presets), gait=not args.no_gait)
     elif args.command == "bench":
         from .bench import run_benchmark
 
@@ -55,6 +57,13 @@ def main(argv=None) -> int:
         from . import data as data_mod
 
         if args.data_command == "fetch":
+            if os.environ.get(data_mod.ENV_VAR) and not args.dest:
+                # the setting names a local folder: verify it instead of downloading
+                for name in data_mod.SUBJECT01:
+                    data_mod.data_path(name)
+                print(f"{data_mod.ENV_VAR}={data_mod.data_dir()}: all files present, "
+                      "checksums ok (nothing downloaded)")
+                return 0
             kwargs = {"base_url": args.base_url} if args.base_url else {}
             paths = data_mod.fetch(args.dest, force=args.force, **kwargs)
             print(os.path.dirname(next(iter(paths.values()))))

@@ -79,8 +79,15 @@ def rollout(env: gym.Env, policy, seed: int = 0, options=None):
                     "qdot_final": float(obs[1]), **costs}
 
 
-def run_demo(out_dir: str = "out/demo", presets=("I", "II", "III", "IV")) -> dict:
-    """Roll both pendulum envs through the thesis' four simulations, save frames."""
+def run_demo(out_dir: str = "out/demo", presets=("I", "II", "III", "IV"), gait=True) -> dict:
+    """The demonstration job.
+
+    1. Both pendulum envs through the thesis' simulations (computed-torque control),
+       costs printed, a frame of each saved.
+    2. With ``gait``: the planar HAT model's inverse dynamics on subject01 against
+       OpenSim's (:func:`mtg_envs.gait_report.run_gait_id`), fetching the data into the
+       cache first if ``MTG_ENVS_DATA`` is not set and they are not there yet.
+    """
     os.makedirs(out_dir, exist_ok=True)
     results = {}
     for env_id in ("mtg_envs/PendulumTorque-v0", "mtg_envs/PendulumMTG-v0"):
@@ -105,6 +112,18 @@ def run_demo(out_dir: str = "out/demo", presets=("I", "II", "III", "IV")) -> dic
         env.close()
     with open(os.path.join(out_dir, "demo.json"), "w") as f:
         json.dump(results, f, indent=2)
+    if gait:
+        from .data import ENV_VAR, DataNotFoundError, data_path, fetch
+        from .gait_report import run_gait_id
+
+        try:
+            data_path("subject01.osim")
+        except DataNotFoundError:
+            if os.environ.get(ENV_VAR):
+                raise
+            print("subject01 data not in the cache: fetching them", flush=True)
+            fetch()
+        results["gait_id"] = run_gait_id(out_dir)
     return results
 
 

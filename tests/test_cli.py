@@ -6,7 +6,7 @@ from mtg_envs.cli import main
 
 
 def test_demo_writes_costs_and_frames(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path), "--presets", "I"]) == 0
+    assert main(["demo", "--out", str(tmp_path), "--presets", "I", "--no-gait"]) == 0
     out = capsys.readouterr().out
     assert "PendulumMTG-v0" in out and "cost_activation" in out
     results = json.loads((tmp_path / "demo.json").read_text())
@@ -23,3 +23,17 @@ def test_bench_prints_ratios(capsys):
     figures = json.loads(line)
     assert figures["ratios"]["InvertedPendulum-v5"] == 1.0
     assert set(figures["steps_per_second"]) >= {"mtg_envs/PendulumMTG-v0"}
+
+
+def test_gait_id_report(tmp_path, capsys, subject01):
+    assert main(["gait-id", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "knee_angle_r" in out and "RMSE" in out
+    result = json.loads((tmp_path / "gait_id.json").read_text())
+    assert result["rmse"]["lumbar_extension"] < 0.5
+    assert (tmp_path / "gait_id.png").stat().st_size > 10000
+
+
+def test_data_fetch_with_setting_verifies_local_folder(subject01, capsys):
+    assert main(["data", "fetch"]) == 0
+    assert "checksums ok" in capsys.readouterr().out

@@ -1,0 +1,81 @@
+"""GaitTrial on subject01: units, smoothing, derivatives, events, windows."""
+
+import numpy as np
+import pytest
+
+from mtg_envs.data import GaitTrial, detect_events, lowpass, subject01_trial
+
+
+@pytest.fixture(scope="module")
+def trial(subject01):
+    return subject01_trial()
+
+
+def test_units_and_grid(trial):
+    assert trial.coordinate_names[:3] == ("pelvis_tilt", "pelvis_tx", "pelvis_ty")
+    ty = trial.q[:, trial.column("pelvis_ty")]
+    assert 0.9 < ty.mean() < 1.1  # metres
+    knee = trial.q[:, trial.column("knee_angle_r")]
+    assert -1.3 < knee.min() < -1.1 and knee.max() < 0.2  # radians, negative in flexion
+    assert trial.q.shape == (151, 10) and trial.id_torques.shape == (151, 10)
+    assert set(trial.loads) == {"calcn_r", "calcn_l"}
+    assert trial.loads["calcn_r"].force.shape == (151, 3)
+
+
+def test_derivatives_are_consistent(trial):
+    t = trial.time
+    for x, dx in ((trial.q, trial.qdot), (trial.qdot, trial.qddot)):
+        fd = np.gradient(x, t, axis=0)
+        inner = slice(3, -3)
+        scale = np.abs(dx[inner]).max(axis=0) + 1e-9
+        assert np.all(np.abs(fd[inner] - dx[inner]).max(axis=0) / scale < 0.05)
+
+
+def test_lowpass_is_zero_lag():
+    t = np.arange(0, 2, 1 / 60)
+    x = np.sin(2 * np.pi * 1.0 * t)[:, None]  # 1 Hz passes a 6 Hz filter unchanged
+    y = lowpass(x, t, 6.0)
+    assert np.abs(y - x)[20:-20].max() < 0.01
+    noisy = x + 0.2 * np.sin(2 * np.pi * 25 * t)[:, None]
+    assert np.abs(lowpass(noisy, t, 6.0) - x)[20:-20].max() < 0.02
+
+
+def test_events_match_source(trial):
+    """SOURCE.md: right foot loaded 0.618-1.408 s and from 1.853 s; left 1.247-2.017 s."""
+    r, l = trial.events["calcn_r"], trial.events["calcn_l"]
+    assert r.heel_strikes[:2] == pytest.approx((0.618, 1.853), abs=2e-3)
+    assert 1.408 in [pytest.approx(x, abs=2e-3) for x in r.toe_offs]
+    assert l.heel_strikes[0] == pytest.approx(1.247, abs=3e-3)
+    assert l.toe_offs == pytest.approx((0.787, 2.017), abs=2e-3)
+
+
+def test_detect_events_interpolates():
+    t = np.array([0.0, 1.0, 2.0, 3.0])
+    ev = detect_events(t, np.array([0.0, 40.0, 40.0, 0.0]), threshold=20.0)
+    assert ev.heel_strikes == (0.5,) and ev.toe_offs == (2.5,)
+
+
+def test_gait_cycle_and_fraction(trial):
+    cycle = trial.gait_cycle("calcn_r")
+    assert cycle.time[0] >= 0.618 and cycle.time[-1] <= 1.853
+    assert len(cycle.time) == 74
+    short = trial.gait_cycle("calcn_r", fraction=0.8)
+    assert short.time[-1] <= 0.618 + 0.8 * (1.853 - 0.618) + 1e-9
+    assert np.all(short.loads["calcn_l"].force[:, 1] >= 0)
+    with pytest.raises(ValueError, match="no complete cycle"):
+        trial.gait_cycle("calcn_r", index=1)
+    with pytest.raises(KeyError, match="no GRF on 'calcn'"):
+        trial.gait_cycle("calcn")
+
+
+def test_bad_trial_inputs(subject01, tmp_path):
+    short_grf = tmp_path / "grf.mot"
+    lines = open(subject01["subject01_walk_grf.mot"]).read().splitlines()
+    # keep the header and the first 0.5 s of forces only
+    end = next(i for i, line in enumerate(lines) if line.startswith("endheader"))
+    kept = lines[:end + 2] + lines[end + 2:end + 2 + 300]
+    text = "\n".join(kept).replace("nRows=1501", "nRows=300")
+    short_grf.write_text(text + "\n")
+    with pytest.raises(ValueError, match="less than the coordinates"):
+        GaitTrial.from_files(subject01["subject01_walk_IK.mot"], short_grf,
+                             subject01["subject01_walk_grf.xml"])

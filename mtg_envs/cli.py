@@ -13,6 +13,16 @@ import sys
 
 
 def main(argv=None) -> int:
+    from .data import ChecksumError, DataNotFoundError
+
+    try:
+        return _main(argv)
+    except (DataNotFoundError, ChecksumError) as e:
+        print(f"mtg-envs: {e}", file=sys.stderr)
+        return 2
+
+
+def _main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="mtg-envs", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="roll out both pendulum envs through the thesis' "

@@ -37,3 +37,9 @@ def test_gait_id_report(tmp_path, capsys, subject01):
 def test_data_fetch_with_setting_verifies_local_folder(subject01, capsys):
     assert main(["data", "fetch"]) == 0
     assert "checksums ok" in capsys.readouterr().out
+
+
+def test_missing_data_is_a_clear_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("MTG_ENVS_DATA", str(tmp_path / "missing"))
+    assert main(["gait-id", "--out", str(tmp_path)]) == 2
+    assert "is not a folder" in capsys.readouterr().err

@@ -1,7 +1,8 @@
 """mtg_envs: muscle torque generators (MTGs) for MuJoCo, Gymnasium and CasADi.
 
-``import mtg_envs`` registers the environments ``mtg_envs/PendulumTorque-v0`` and
-``mtg_envs/PendulumMTG-v0`` with Gymnasium. Without a display and without
+``import mtg_envs`` registers the environments ``mtg_envs/PendulumTorque-v0``,
+``mtg_envs/PendulumMTG-v0``, ``mtg_envs/GaitTrackTorque-v0`` and
+``mtg_envs/GaitTrackMTG-v0`` with Gymnasium. Without a display and without
 ``MUJOCO_GL`` set, it selects MuJoCo's headless EGL backend for ``rgb_array``
 rendering (set ``MUJOCO_GL`` yourself to choose another, e.g. ``osmesa``).
 """
@@ -18,11 +19,14 @@ from gymnasium.envs.registration import register, registry  # noqa: E402
 __version__ = "0.1.0"
 
 _ENVS = {
-    "mtg_envs/PendulumTorque-v0": "mtg_envs.envs.pendulum:PendulumTorqueEnv",
-    "mtg_envs/PendulumMTG-v0": "mtg_envs.envs.pendulum:PendulumMTGEnv",
+    # id: (entry point, max_episode_steps). The pendulum task has its own horizon and
+    # terminates there (no TimeLimit); gait tracking episodes are cut at 1000 steps (8 s).
+    "mtg_envs/PendulumTorque-v0": ("mtg_envs.envs.pendulum:PendulumTorqueEnv", None),
+    "mtg_envs/PendulumMTG-v0": ("mtg_envs.envs.pendulum:PendulumMTGEnv", None),
+    "mtg_envs/GaitTrackTorque-v0": ("mtg_envs.envs.gait_track:GaitTrackTorqueEnv", 1000),
+    "mtg_envs/GaitTrackMTG-v0": ("mtg_envs.envs.gait_track:GaitTrackMTGEnv", 1000),
 }
 
-for _id, _entry in _ENVS.items():
+for _id, (_entry, _steps) in _ENVS.items():
     if _id not in registry:
-        # No TimeLimit: the task has its own horizon and terminates there.
-        register(id=_id, entry_point=_entry)
+        register(id=_id, entry_point=_entry, max_episode_steps=_steps)

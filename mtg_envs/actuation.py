@@ -1,32 +1,49 @@
 """MTG actuation of a MuJoCo model: the bridge between the MTG table and an MJCF.
 
 :class:`MTGActuation` binds an :class:`~mtg_envs.mtg.MTGSet` to a compiled model by
-name (joint ``J`` is driven by the motors ``J_flexor`` and ``J_extensor``) and, before
-every ``mj_step``, evaluates the vectorised numpy MTG on the current state and writes
-each MTG torque to its motor's ``ctrl``. With MuJoCo's single-stage integrators
-(Euler, implicitfast) this is exactly an actuator whose force is a function of
-``(act, qpos, qvel)``, as user gain/bias callbacks would give, but:
+name (joint ``J`` is driven by the motors ``J_flexor`` and ``J_extensor``), owns the
+MTGs' activation state, and, before every ``mj_step``, evaluates the MTGs on the
+current state and writes each torque to its motor's ``ctrl``. With MuJoCo's
+single-stage integrators (Euler, implicitfast) this is exactly an actuator whose force
+is a function of ``(act, qpos, qvel)``, as user gain/bias callbacks would give, but:
 
-* it is about 1.5x faster (measured on a 14-MTG biped: 30k vs 19.5k steps/s);
+* it is faster (measured on a 14-MTG biped: numpy 30k vs callbacks 19.5k steps/s);
 * it is local to one ``MjModel``/``MjData`` pair: MuJoCo's callbacks are global to the
   process and would act on every other model in it (Walker2d-v5, other envs, vector
   env workers) and would have to be installed in every worker.
 
+Two interchangeable evaluators compute the same equations (:mod:`mtg_envs.mtg`):
+
+* ``"native"``: the CasADi expression of the MTGs and activation dynamics, generated
+  as C by CasADi, compiled once (cached) and called through ctypes on MjData's own
+  buffers (:mod:`mtg_envs.native`): about 1 us per call;
+* ``"numpy"``: the vectorised numpy evaluation (about 15 us per call, numpy's per-call
+  overhead).
+
+``backend="auto"`` (default) uses native code when a C compiler works, else numpy
+(with a warning); ``MTG_ENVS_BACKEND=numpy`` forces numpy everywhere.
+
+Activation: with ``activation_dynamics`` the excitation ``u`` drives
+``da/dt = activation_rate(u, a)`` (explicit Euler at the physics step, clipped to
+[0, 1], after the step as MuJoCo integrates ``act``); without, ``a = u``.
+
 Joint damping (eqs. 5, 7) is MuJoCo's own ``dof_damping``, set from the table: MuJoCo
 applies ``-beta qdot`` in ``qfrc_passive`` and Euler integrates it implicitly.
-
-A native (C plugin) implementation can replace this class behind the same two
-methods, :meth:`torques` and :meth:`apply`.
 """
 
 from __future__ import annotations
 
+import os
+import warnings
 from dataclasses import replace
 
+import casadi as ca
 import mujoco
 import numpy as np
 
-from .mtg import MTGOptions, MTGSet, per_unit_torque
+from .mtg import MTGOptions, MTGSet, activation_rate, per_unit_torque
+
+BACKEND_ENV = "MTG_ENVS_BACKEND"
 
 
 class MTGActuation:
@@ -38,25 +55,46 @@ class MTGActuation:
             unit gear and no control limits on it.
         mtgs: parameter table (e.g. :data:`mtg_envs.mtg.PENDULUM`).
         options: passive element, joint damping, fV smoothing switches.
+        activation_dynamics: excitations drive first-order activation dynamics.
+        backend: ``"auto"``, ``"native"`` or ``"numpy"`` (see the module docstring).
+
+    Use: :meth:`bind` to an ``MjData`` (once), :meth:`set_excitation` once per env
+    step, :meth:`apply` before every ``mj_step``, :meth:`reset` at episode start.
     """
 
-    def __init__(self, model: mujoco.MjModel, mtgs: MTGSet, options: MTGOptions = MTGOptions()):
+    def __init__(self, model: mujoco.MjModel, mtgs: MTGSet, options: MTGOptions = MTGOptions(),
+                 activation_dynamics: bool = False, backend: str = "auto"):
         if options.passive and not mtgs.has_passive:
             raise ValueError(f"passive=True, but the {mtgs.name!r} parameter set has no "
                              "passive elements (no slack angle l0 for any MTG)")
+        if backend not in ("auto", "native", "numpy"):
+            raise ValueError(f"backend must be 'auto', 'native' or 'numpy', got {backend!r}")
         self.mtgs = mtgs
         self.options = options
         self.params = mtgs.arrays()
+        self.activation_dynamics = bool(activation_dynamics)
+        self.dt = float(model.opt.timestep)
         # Damping is applied by MuJoCo (dof_damping), not in the per-MTG torques.
         self._torque_options = replace(options, damping=False)
         self.qpos_adr, self.dof_adr = self._bind_joints(model)
         self.actuator_ids = self._bind_actuators(model)
+        self.names = mtgs.mtg_names
         self._mtg_qpos = self.qpos_adr[self.params.joint_of]
         self._mtg_dof = self.dof_adr[self.params.joint_of]
-        self.names = mtgs.mtg_names
         if options.damping:
             model.dof_damping[self.dof_adr] = self.params.damping
+        self._nq, self._nv = model.nq, model.nv
+        n = self.n
+        self.excitation = np.zeros(n)
+        self.torque = np.zeros(n)
+        self._act = [np.zeros(n), np.zeros(n)]  # current, next (swapped after each apply)
+        self._data = None
+        self._native = None
+        if os.environ.get(BACKEND_ENV) == "numpy":
+            backend = "numpy"
+        self.backend = backend
 
+    # --- binding --------------------------------------------------------------------
     def _bind_joints(self, model):
         qpos, dof = [], []
         for name in self.mtgs.joint_names:
@@ -73,8 +111,7 @@ class MTGActuation:
 
     def _bind_actuators(self, model):
         ids = []
-        for name, joint in zip(self.mtgs.mtg_names,
-                               np.repeat(self.mtgs.joint_names, 2)):
+        for name, joint in zip(self.mtgs.mtg_names, np.repeat(self.mtgs.joint_names, 2)):
             aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
             if aid < 0:
                 raise ValueError(f"the model has no actuator {name!r}: an MTG-driven MJCF needs "
@@ -95,22 +132,105 @@ class MTGActuation:
             ids.append(aid)
         return np.array(ids)
 
+    def bind(self, data: mujoco.MjData) -> None:
+        """Attach to the MjData whose state is read and whose ctrl is written."""
+        self._data = data
+        self._native = None
+        if self.backend in ("auto", "native"):
+            try:
+                self._native = self._build_native(data)
+            except Exception as e:  # compiler missing or failing
+                if self.backend == "native":
+                    raise
+                warnings.warn(f"mtg_envs: native MTG evaluation unavailable ({e}); using "
+                              "numpy (slower, same results)", RuntimeWarning, stacklevel=2)
+                self.backend = "numpy"
+
+    def _step_function(self) -> ca.Function:
+        """CasADi function (qpos, qvel, act, u) -> (tau per MTG, next act)."""
+        qpos, qvel = ca.SX.sym("qpos", self._nq), ca.SX.sym("qvel", self._nv)
+        act, u = ca.SX.sym("act", self.n), ca.SX.sym("u", self.n)
+        P = self.params
+        a = act if self.activation_dynamics else u
+        theta = qpos[self._mtg_qpos.tolist(), 0] * P.flexion_sign  # a column, also if nq = 1
+        theta_dot = qvel[self._mtg_dof.tolist(), 0] * P.flexion_sign
+        tau = P.torque_scale * per_unit_torque(theta, theta_dot, a, P, self._torque_options)
+        if self.activation_dynamics:
+            rate = activation_rate(u, act, self.mtgs.tau_act, self.mtgs.tau_deact)
+            nxt = ca.fmin(ca.fmax(act + self.dt * rate, 0.0), 1.0)
+        else:
+            nxt = u
+        return ca.Function("mtg_step_" + self.mtgs.name, [qpos, qvel, act, u], [tau, nxt])
+
+    def _build_native(self, data):
+        from .native import NativeFunction
+
+        fun = self._step_function()
+        # two bindings, alternating which activation buffer is current
+        return [NativeFunction(fun, [data.qpos, data.qvel, self._act[k], self.excitation],
+                               [self.torque, self._act[1 - k]]) for k in (0, 1)]
+
+    # --- state ----------------------------------------------------------------------
     @property
     def n(self) -> int:
         """Number of MTGs (two per joint)."""
         return len(self.actuator_ids)
 
-    def torques(self, data: mujoco.MjData, activation: np.ndarray):
-        """Per-MTG torques about each joint's model coordinate on the current state, N m."""
-        # joint_torques() without the per-joint gather: index each MTG's joint directly.
+    @property
+    def activation(self) -> np.ndarray:
+        """Activation state (used by the next :meth:`apply`)."""
+        return self._act[0]
+
+    @property
+    def last_activation(self) -> np.ndarray:
+        """Activation used by the last :meth:`apply`."""
+        return self._act[1] if self.activation_dynamics else self.excitation
+
+    def reset(self, activation=None) -> None:
+        for buf in self._act:
+            buf[:] = 0.0 if activation is None else activation
+        self.excitation[:] = 0.0
+
+    def set_excitation(self, u) -> None:
+        """Excitations (or activations, without activation dynamics) for the next steps."""
+        self.excitation[:] = u
+        if not self.activation_dynamics:
+            self._act[0][:] = u
+
+    # --- evaluation -------------------------------------------------------------------
+    def torques(self, data: mujoco.MjData, activation: np.ndarray) -> np.ndarray:
+        """Per-MTG torques about each joint's model coordinate, N m (numpy, no state)."""
         P = self.params
         theta = data.qpos[self._mtg_qpos] * P.flexion_sign
         theta_dot = data.qvel[self._mtg_dof] * P.flexion_sign
         return P.torque_scale * per_unit_torque(theta, theta_dot, activation, P,
                                                 self._torque_options)
 
-    def apply(self, data: mujoco.MjData, activation: np.ndarray) -> np.ndarray:
-        """Write the MTG torques of the current state to ``data.ctrl``; return them."""
-        tau = self.torques(data, activation)
-        data.ctrl[self.actuator_ids] = tau
-        return tau
+    def apply(self, data: mujoco.MjData | None = None) -> np.ndarray:
+        """Write the MTG torques of the current state to ``ctrl``, advance the activation.
+
+        Returns the torques (N m, a buffer overwritten by the next call).
+        """
+        if data is None or data is self._data:
+            data = self._data
+            if data is None:
+                raise RuntimeError("MTGActuation.apply needs bind(data) first")
+            native = self._native
+        else:
+            native = None
+        if native is not None:
+            native[0]()
+        else:
+            a = self._act[0] if self.activation_dynamics else self.excitation
+            self.torque[:] = self.torques(data, a)
+            if self.activation_dynamics:
+                rate = activation_rate(self.excitation, a, self.mtgs.tau_act, self.mtgs.tau_deact)
+                np.clip(a + self.dt * rate, 0.0, 1.0, out=self._act[1])
+            else:
+                self._act[1][:] = self.excitation
+        data.ctrl[self.actuator_ids] = self.torque
+        # swap: the next activation becomes current
+        self._act.reverse()
+        if native is not None:
+            self._native.reverse()
+        return self.torque

@@ -17,18 +17,61 @@ def model(actuators):
     return mujoco.MjModel.from_xml_string(BODY.format(actuators))
 
 
-def test_apply_writes_table_torques_to_ctrl():
+@pytest.mark.parametrize("backend", ["numpy", "native"])
+def test_apply_writes_table_torques_to_ctrl(backend):
     m = model(GOOD)
     d = mujoco.MjData(m)
-    act = MTGActuation(m, PENDULUM)
+    act = MTGActuation(m, PENDULUM, backend=backend)
+    act.bind(d)
     d.qpos[0], d.qvel[0] = 0.4, -1.5
-    tau = act.apply(d, np.array([0.7, 0.2]))
+    act.set_excitation([0.7, 0.2])
+    tau = act.apply().copy()
     np.testing.assert_array_equal(d.ctrl, tau)
-    np.testing.assert_array_equal(
+    np.testing.assert_allclose(
         tau, joint_torques(np.array([0.4]), np.array([-1.5]), np.array([0.7, 0.2]),
-                           PENDULUM.arrays())[1])
+                           PENDULUM.arrays())[1], rtol=1e-13, atol=1e-13)
     mujoco.mj_forward(m, d)
     assert d.qfrc_actuator[0] == pytest.approx(tau.sum())
+
+
+@pytest.mark.parametrize("options", [MTGOptions(), MTGOptions(smooth_fv=True),
+                                     MTGOptions(passive=True, smooth_fv=False)], ids=str)
+def test_native_equals_numpy_with_activation_dynamics(options):
+    """The compiled CasADi expression and numpy agree over a run (hat2d, 14 MTGs)."""
+    from mtg_envs.assets_path import asset_path
+    from mtg_envs.mtg import HAT2D
+
+    runs = []
+    for backend in ("numpy", "native"):
+        m = mujoco.MjModel.from_xml_path(asset_path("hat2d_mtg.xml"))
+        d = mujoco.MjData(m)
+        act = MTGActuation(m, HAT2D, options, activation_dynamics=True, backend=backend)
+        act.bind(d)
+        assert act.backend == backend
+        rng = np.random.default_rng(0)
+        out = []
+        for k in range(50):
+            if k % 5 == 0:
+                act.set_excitation(rng.uniform(0, 1, 14))
+            d.qpos[:] = rng.uniform(-0.5, 0.5, m.nq)
+            d.qvel[:] = rng.uniform(-3, 3, m.nv)
+            out.append(np.concatenate([act.apply(), act.activation, act.last_activation]))
+        runs.append(np.array(out))
+    np.testing.assert_allclose(runs[1], runs[0], rtol=1e-12, atol=1e-10)
+
+
+def test_activation_dynamics_state():
+    m = model(GOOD)
+    d = mujoco.MjData(m)
+    act = MTGActuation(m, PENDULUM, activation_dynamics=True, backend="numpy")
+    act.bind(d)
+    act.set_excitation([1.0, 0.0])
+    act.apply()
+    np.testing.assert_array_equal(act.last_activation, [0.0, 0.0])  # used: the initial state
+    h = m.opt.timestep
+    np.testing.assert_allclose(act.activation, [h / PENDULUM.tau_act, 0.0])
+    act.reset()
+    np.testing.assert_array_equal(act.activation, 0.0)
 
 
 @pytest.mark.parametrize("actuators, message", [

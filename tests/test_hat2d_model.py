@@ -94,7 +94,9 @@ def test_mtg_model_binds_table3():
     act = MTGActuation(m, HAT2D)
     assert act.n == 14
     d = mujoco.MjData(m)
-    tau = act.apply(d, np.full(14, 0.3))
+    act.bind(d)
+    act.set_excitation(np.full(14, 0.3))
+    tau = act.apply()
     assert np.all(np.isfinite(tau)) and np.any(tau != 0)
     assert m.actuator("pelvis_tilt_residual").ctrlrange[1] > 0
 

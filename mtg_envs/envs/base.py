@@ -17,7 +17,7 @@ import numpy as np
 from gymnasium.envs.mujoco import MujocoEnv
 
 from ..actuation import MTGActuation
-from ..mtg import MTGOptions, MTGSet, activation_rate
+from ..mtg import MTGOptions, MTGSet
 
 
 class MTGMujocoEnv(MujocoEnv):
@@ -31,22 +31,32 @@ class MTGMujocoEnv(MujocoEnv):
         mtg_options: passive element / damping / fV smoothing switches.
         activation_dynamics: if True, the MTG part of the action is an excitation that
             drives the activations through :func:`~mtg_envs.mtg.activation_rate`.
+        mtg_backend: MTG evaluator, ``"auto"``, ``"native"`` or ``"numpy"``
+            (:class:`~mtg_envs.actuation.MTGActuation`).
         **kwargs: forwarded to MujocoEnv (render_mode, width, height, camera_name, ...).
     """
 
     def __init__(self, xml_file, frame_skip, observation_space, *, mtgs: MTGSet | None = None,
                  mtg_options: MTGOptions = MTGOptions(), activation_dynamics: bool = False,
-                 **kwargs):
+                 mtg_backend: str = "auto", **kwargs):
         if int(frame_skip) != frame_skip or frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
         self._mtgs = mtgs
-        self._mtg_options = mtg_options
         self.activation_dynamics = bool(activation_dynamics)
         MujocoEnv.__init__(self, xml_file, int(frame_skip), observation_space, **kwargs)
-        self.actuation = MTGActuation(self.model, mtgs, mtg_options) if mtgs is not None else None
+        self.actuation = None
+        if mtgs is not None:
+            self.actuation = MTGActuation(self.model, mtgs, mtg_options,
+                                          activation_dynamics=activation_dynamics,
+                                          backend=mtg_backend)
+            self.actuation.bind(self.data)
         self.n_mtg = 0 if self.actuation is None else self.actuation.n
-        self.activation = np.zeros(self.n_mtg)
         self.metadata = {**self.metadata, "render_fps": int(np.round(1.0 / self.dt))}
+
+    @property
+    def activation(self) -> np.ndarray:
+        """MTG activations (state after the last step), in [0, 1]."""
+        return self.actuation.activation if self.actuation is not None else np.zeros(0)
 
     # --- actions -----------------------------------------------------------------------
     def _validate_action(self, action) -> np.ndarray:
@@ -54,10 +64,15 @@ class MTGMujocoEnv(MujocoEnv):
         shape = self.action_space.shape
         if a.shape != shape:
             raise ValueError(f"action has shape {a.shape}, expected {shape}")
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a}; a NaN or inf action would "
                              "make the simulation state NaN")
-        return np.clip(a, self.action_space.low, self.action_space.high)
+        return np.minimum(np.maximum(a, self._action_low), self._action_high)
+
+    def _set_action_bounds(self):
+        """Cache the action space's bounds (call after setting ``action_space``)."""
+        self._action_low = self.action_space.low.astype(np.float64)
+        self._action_high = self.action_space.high.astype(np.float64)
 
     # --- simulation --------------------------------------------------------------------
     def _simulate(self, direct_ids, direct_ctrl, excitation=None):
@@ -69,24 +84,20 @@ class MTGMujocoEnv(MujocoEnv):
             excitation: MTG excitations (or activations, without activation dynamics).
         Calls :meth:`_after_substep` after each ``mj_step`` with the MTG torques used.
         """
-        model, data = self.model, self.data
+        model, data, actuation = self.model, self.data, self.actuation
         data.ctrl[direct_ids] = direct_ctrl
-        if self.actuation is not None and not self.activation_dynamics:
-            self.activation = np.asarray(excitation, dtype=float).copy()
         tau_mtg = None
-        dt = model.opt.timestep
+        if actuation is not None:
+            actuation.set_excitation(excitation)
         for _ in range(self.frame_skip):
-            if self.actuation is not None:
-                tau_mtg = self.actuation.apply(data, self.activation)
+            if actuation is not None:
+                tau_mtg = actuation.apply()
             mujoco.mj_step(model, data)
             self._after_substep(tau_mtg)
-            if self.actuation is not None and self.activation_dynamics:
-                rate = activation_rate(excitation, self.activation,
-                                       self._mtgs.tau_act, self._mtgs.tau_deact)
-                self.activation = np.clip(self.activation + dt * rate, 0.0, 1.0)
 
     def _after_substep(self, tau_mtg) -> None:
         """Hook run after each physics step (e.g. to integrate running costs)."""
 
     def _reset_activation(self):
-        self.activation = np.zeros(self.n_mtg)
+        if self.actuation is not None:
+            self.actuation.reset()

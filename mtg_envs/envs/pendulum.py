@@ -238,6 +238,7 @@ class PendulumTorqueEnv(_PendulumEnv, utils.EzPickle):
     def _set_action_space(self):
         low, high = self.model.actuator_ctrlrange[0]
         self.action_space = spaces.Box(np.float32([low]), np.float32([high]), dtype=np.float32)
+        self._set_action_bounds()
         return self.action_space
 
     def _apply(self, action):
@@ -266,6 +267,7 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
         passive, damping, smooth_fv: MTG switches (:class:`~mtg_envs.mtg.MTGOptions`);
             the pendulum's parameter set has no passive element.
         mtg_params: the MTG table; default :data:`mtg_envs.mtg.PENDULUM`.
+        mtg_backend: ``"auto"`` (compiled when a C compiler works), ``"native"``, ``"numpy"``.
 
     Running cost (Table 1): ``0.1 tau**2 + sum(a**2) + tau_reserve**2``; ``info`` has
     ``cost_torque``, ``cost_activation``, ``cost_reserve``, ``reward_goal``,
@@ -279,16 +281,16 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
                  q_fin=None, horizon=1.0, goal_weight=100.0, goal_velocity_weight=0.1,
                  reset_noise_scale=0.0, reserve=False, activation_dynamics=False,
                  passive=False, damping=False, smooth_fv=False,
-                 mtg_params: MTGSet = PENDULUM, **kwargs):
+                 mtg_params: MTGSet = PENDULUM, mtg_backend="auto", **kwargs):
         utils.EzPickle.__init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon,
                                 goal_weight, goal_velocity_weight, reset_noise_scale,
                                 reserve, activation_dynamics, passive, damping, smooth_fv,
-                                mtg_params, **kwargs)
+                                mtg_params, mtg_backend, **kwargs)
         self._reserve = bool(reserve)
         mtg_kwargs = dict(mtgs=mtg_params,
                           mtg_options=MTGOptions(passive=passive, damping=damping,
                                                  smooth_fv=smooth_fv),
-                          activation_dynamics=activation_dynamics)
+                          activation_dynamics=activation_dynamics, mtg_backend=mtg_backend)
         n_act_obs = 2 if activation_dynamics else 0
         _PendulumEnv.__init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon,
                               goal_weight, goal_velocity_weight, reset_noise_scale,
@@ -310,6 +312,7 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
             low.append(r_low)
             high.append(r_high)
         self.action_space = spaces.Box(np.float32(low), np.float32(high), dtype=np.float32)
+        self._set_action_bounds()
         return self.action_space
 
     def _apply(self, action):
@@ -318,7 +321,7 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
 
     def _after_substep(self, tau_mtg):
         # ctrl holds what was applied: the MTG torques and the (clipped) reserve, N m
-        self._substeps.append(self.data.ctrl.tolist() + self.activation.tolist())
+        self._substeps.append(self.data.ctrl.tolist() + self.actuation.last_activation.tolist())
 
     def _integrate_step(self):
         # Integrate Table 1's running cost over the physics steps of this env step.

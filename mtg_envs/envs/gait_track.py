@@ -1,0 +1,358 @@
+"""Tracking real walking with the planar HAT model: ``GaitTrackTorque-v0``, ``GaitTrackMTG-v0``.
+
+The hat2d model (``assets/hat2d.xml`` / ``hat2d_mtg.xml``) is simulated with ground
+contact (heel and toe spheres) and rewarded for following a reference gait cycle
+(default: subject01's right gait cycle, 0.618-1.853 s, repeated with pelvis_tx carried
+over; see :class:`~mtg_envs.envs.reference.CyclicReference`).
+
+Actions (all in the action space's units, clipped to it; NaN raises):
+
+* torque-driven: the 7 joint torques normalised to [-1, 1]; the peak torques are the
+  motors' ``ctrlrange`` in the MJCF (250 N m for every joint);
+* MTG-driven: the 14 MTG excitations in [0, 1] (flexor, extensor per joint, in the
+  order of :data:`mtg_envs.mtg.HAT2D`), driving first-order activation dynamics
+  (15 ms / 60 ms) unless ``activation_dynamics=False`` (then they are activations);
+* ``assist=True`` appends the 3 pelvis residual actuators (tx, ty, tilt) in [-1, 1] of
+  their peaks (1000 N, 2000 N, 500 N m): residual force control, penalised by
+  ``assist_weight * mean(residual_action**2)``.
+
+Observation (``observation_structure``): qpos without pelvis_tx (9), qvel (10),
+activations (14, MTG only), gait phase (sin, cos), and the reference qpos without
+pelvis_tx at ``reference_steps`` env steps ahead (9 each).
+
+Reward: DeepMimic-style ``sum_i w_i exp(-k_i e_i)`` minus effort, with ``e`` the squared
+errors of the joint angles (rad^2, summed over the 7 joints), joint velocities
+((rad/s)^2), pelvis position and tilt (m^2 + rad^2), and both feet's positions (m^2,
+summed); effort is the mean squared action (TD) or activation (MTG). ``info`` holds each
+weighted term in ``reward_terms`` and the weights/kernels in ``reward_weights``.
+
+Termination: pelvis height outside ``pelvis_height_range`` (m), pelvis tilt more than
+``max_tilt_error`` (rad) from the reference, RMS joint-angle error above
+``max_pose_error`` (rad), pelvis more than ``max_tx_error`` (m) off the reference, or a
+non-finite state. At the end of an episode (termination, or the registered 1000-step
+limit) ``info`` carries ``tracking_rmse_deg`` (per coordinate, deg; pelvis_tx/ty in m
+under ``tracking_rmse_m``) and, when the trial has ID torques, ``torque_rmse`` (N m per
+joint), both by thesis eq. 9 over the episode's steps.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+from gymnasium import spaces, utils
+
+from ..assets_path import asset_path
+from ..mtg import HAT2D, MTGOptions, MTGSet
+from .base import MTGMujocoEnv
+from .reference import CyclicReference
+
+JOINTS = ("hip_flexion_r", "knee_angle_r", "ankle_angle_r", "hip_flexion_l", "knee_angle_l",
+          "ankle_angle_l", "lumbar_extension")
+PELVIS = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
+
+DEFAULT_WEIGHTS = {"pose": (0.5, 2.0), "velocity": (0.1, 0.05), "pelvis": (0.2, 20.0),
+                   "feet": (0.2, 40.0)}
+"""Reward terms: name -> (weight, kernel k)."""
+
+DEFAULT_CAMERA_CONFIG = {"trackbodyid": 1, "distance": 3.0, "elevation": -5.0,
+                         "azimuth": 90.0, "lookat": np.array([0.0, 0.0, 0.9])}
+
+
+def default_cycle():
+    """subject01's right gait cycle (needs the data; see mtg_envs.data)."""
+    from ..data import subject01_trial
+
+    return subject01_trial().gait_cycle("calcn_r")
+
+
+def _load_cycle(trial, cycle_body):
+    from ..data import GaitTrial
+
+    if trial is None:
+        return default_cycle()
+    if isinstance(trial, dict):
+        known = {"coordinates", "grf", "external_loads", "inverse_dynamics"}
+        unknown = set(trial) - known
+        if unknown or not {"coordinates", "external_loads"} <= set(trial):
+            raise ValueError(f"trial files must give 'coordinates' and 'external_loads' "
+                             f"(and optionally 'grf', 'inverse_dynamics'); got {sorted(trial)}")
+        trial = GaitTrial.from_files(trial["coordinates"], trial.get("grf"),
+                                     trial["external_loads"], trial.get("inverse_dynamics"))
+        return trial.gait_cycle(cycle_body)
+    if isinstance(trial, GaitTrial):
+        return trial
+    raise TypeError(f"trial must be None, a GaitTrial or a dict of file paths, got "
+                    f"{type(trial).__name__}")
+
+
+class _GaitTrackEnv(MTGMujocoEnv):
+    """Shared logic of the gait tracking environments (see the module docstring).
+
+    Keyword arguments:
+        xml_file: MJCF model; default hat2d.xml / hat2d_mtg.xml.
+        frame_skip: physics steps (0.002 s) per env step; default 4 (dt = 0.008 s).
+        trial: a GaitTrial gait cycle, or ``{"coordinates", "grf", "external_loads",
+            "inverse_dynamics"}`` file paths (OpenSim formats; the first ``cycle_body``
+            heel-strike-to-heel-strike cycle is used); default subject01.
+        reward_weights: ``{term: (weight, kernel)}`` overriding :data:`DEFAULT_WEIGHTS`.
+        effort_weight: weight of the effort penalty; default 0.05.
+        assist, assist_weight: pelvis residual actuators and their penalty (0.1).
+        reference_steps: env steps ahead of the observed reference poses; (1, 5, 10).
+        pelvis_height_range, max_tilt_error, max_pose_error, max_tx_error: termination.
+        reset_noise_scale: uniform noise on the initial qpos (rad, m) and qvel; 0.01.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"]}
+
+    def __init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights, effort_weight,
+                 assist, assist_weight, reference_steps, pelvis_height_range, max_tilt_error,
+                 max_pose_error, max_tx_error, reset_noise_scale, n_act, mtg_kwargs, kwargs):
+        self._cycle = _load_cycle(trial, cycle_body)
+        weights = dict(DEFAULT_WEIGHTS)
+        for k, v in (reward_weights or {}).items():
+            if k not in DEFAULT_WEIGHTS:
+                raise ValueError(f"unknown reward term {k!r}; terms are {list(DEFAULT_WEIGHTS)}")
+            weights[k] = (float(v[0]), float(v[1]))
+        self.reward_weights = weights
+        self._effort_weight = float(effort_weight)
+        self._assist = bool(assist)
+        self._assist_weight = float(assist_weight)
+        self._reference_steps = tuple(int(s) for s in reference_steps)
+        self._height_range = tuple(float(h) for h in pelvis_height_range)
+        self._max_tilt, self._max_pose, self._max_tx = (float(max_tilt_error),
+                                                        float(max_pose_error), float(max_tx_error))
+        self._reset_noise_scale = float(reset_noise_scale)
+        n_obs = 9 + 10 + n_act + 2 + 9 * len(self._reference_steps)
+        obs_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
+        kwargs.setdefault("camera_name", "track")
+        kwargs.setdefault("width", 480)
+        kwargs.setdefault("height", 480)
+        MTGMujocoEnv.__init__(self, asset_path(xml_file), frame_skip, obs_space, **mtg_kwargs,
+                              **kwargs)
+        m = self.model
+        names = [m.joint(j).name for j in range(m.njnt)]
+        if tuple(names) != PELVIS + JOINTS[:6] + JOINTS[6:] and set(names) != set(PELVIS + JOINTS):
+            raise ValueError(f"{xml_file}: expected the hat2d coordinates, found {names}")
+        self._joint_dofs = np.array([m.joint(j).dofadr[0] for j in JOINTS])
+        self._joint_qpos = np.array([m.joint(j).qposadr[0] for j in JOINTS])
+        self._pelvis_qpos = np.array([m.joint(j).qposadr[0] for j in PELVIS])
+        self._residual_ids = np.array([m.actuator(f"{p}_residual").id for p in PELVIS])
+        self._residual_peak = m.actuator_ctrlrange[self._residual_ids, 1].copy()
+        self.ref = CyclicReference(self._cycle, m, self.dt)
+        self.observation_structure = {"skipped_qpos": 1, "qpos": m.nq - 1, "qvel": m.nv,
+                                      "activation": n_act, "phase": 2,
+                                      "reference": 9 * len(self._reference_steps)}
+        self._step_index = 0
+        self._reset_stats()
+
+    # --- episode bookkeeping -----------------------------------------------------------
+    def _reset_stats(self):
+        self._n = 0
+        self._sq_q = np.zeros(self.model.nq)
+        self._sq_tau = np.zeros(len(JOINTS))
+        self._steps_taken = 0
+
+    def _episode_info(self):
+        names = [self.model.joint(j).name for j in range(self.model.njnt)]
+        rmse = np.sqrt(self._sq_q / max(self._n, 1))
+        out = {"tracking_rmse_deg": {n: math.degrees(e) for n, e in zip(names, rmse)
+                                     if n not in ("pelvis_tx", "pelvis_ty")},
+               "tracking_rmse_m": {n: float(e) for n, e in zip(names, rmse)
+                                   if n in ("pelvis_tx", "pelvis_ty")}}
+        if self.ref.tau is not None:
+            tau_rmse = np.sqrt(self._sq_tau / max(self._n, 1))
+            out["torque_rmse"] = {j: float(e) for j, e in zip(JOINTS, tau_rmse)}
+        return out
+
+    # --- Gymnasium API -------------------------------------------------------------------
+    def reset(self, *, seed=None, options=None):
+        phase = None
+        if options is not None:
+            if not isinstance(options, dict):
+                raise TypeError(f"options must be a dict, got {type(options).__name__}")
+            unknown = set(options) - {"phase"}
+            if unknown:
+                raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: ['phase']")
+            phase = options.get("phase")
+            if phase is not None:
+                if isinstance(phase, bool) or not isinstance(phase, (int, float)) \
+                        or not 0 <= phase < 1:
+                    raise ValueError(f"phase must be a number in [0, 1), got {phase!r}")
+        self._phase_option = phase
+        return super().reset(seed=seed)
+
+    def reset_model(self):
+        phase = self._phase_option
+        if phase is None:
+            phase = self.np_random.uniform(0.0, 1.0)
+        self._step_index = int(phase * self.ref.n) % self.ref.n
+        qpos = self.ref.q_at(self._step_index)
+        qvel = self.ref.qdot[self._step_index].copy()
+        n = self._reset_noise_scale
+        if n > 0:
+            qpos = qpos + self.np_random.uniform(-n, n, size=qpos.shape)
+            qvel = qvel + self.np_random.uniform(-n, n, size=qvel.shape)
+        self.set_state(qpos, qvel)
+        self._reset_activation()
+        self._reset_stats()
+        return self._get_obs()
+
+    def _get_reset_info(self):
+        return {"phase": self.ref.phase(self._step_index)}
+
+    def _get_obs(self):
+        d = self.data
+        ph = 2 * math.pi * self.ref.phase(self._step_index)
+        parts = [d.qpos[1:], d.qvel]
+        if self.n_mtg:
+            parts.append(self.activation)
+        parts.append((math.sin(ph), math.cos(ph)))
+        parts += [self.ref.q_at(self._step_index + k)[1:] for k in self._reference_steps]
+        return np.concatenate(parts)
+
+    def step(self, action):
+        action = self._validate_action(action)
+        effort, residual = self._apply(action)
+        self._step_index += 1
+        self._steps_taken += 1
+        d = self.data
+        i, _ = self.ref.index(self._step_index)
+        q_ref = self.ref.q_at(self._step_index)
+        dq = d.qpos - q_ref
+        e_pose = float(dq[self._joint_qpos] @ dq[self._joint_qpos])
+        dv = d.qvel[self._joint_dofs] - self.ref.qdot[i][self._joint_dofs]
+        e_vel = float(dv @ dv)
+        dp = dq[self._pelvis_qpos]
+        e_pelvis = float(dp @ dp)
+        df = d.xpos[self.ref.foot_ids] - self.ref.feet_at(self._step_index)
+        e_feet = float(np.sum(df * df))
+        w = self.reward_weights
+        terms = {"pose": w["pose"][0] * math.exp(-w["pose"][1] * e_pose),
+                 "velocity": w["velocity"][0] * math.exp(-w["velocity"][1] * e_vel),
+                 "pelvis": w["pelvis"][0] * math.exp(-w["pelvis"][1] * e_pelvis),
+                 "feet": w["feet"][0] * math.exp(-w["feet"][1] * e_feet),
+                 "effort": -self._effort_weight * effort,
+                 "assist": -self._assist_weight * residual}
+        reward = sum(terms.values())
+        # episode statistics (thesis eq. 9)
+        self._n += 1
+        self._sq_q += dq * dq
+        if self.ref.tau is not None:
+            tau = self._joint_torque()
+            self._sq_tau += (tau - self.ref.tau[i][self._joint_dofs]) ** 2
+        finite = bool(np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)))
+        height = float(d.qpos[self._pelvis_qpos[1]])
+        terminated = bool(
+            not finite
+            or not self._height_range[0] <= height <= self._height_range[1]
+            or abs(dp[2]) > self._max_tilt
+            or abs(dp[0]) > self._max_tx
+            or math.sqrt(e_pose / len(JOINTS)) > self._max_pose)
+        info = {"reward_terms": terms, "reward_weights": dict(w),
+                "phase": self.ref.phase(self._step_index)}
+        limit = self.spec.max_episode_steps if self.spec is not None else None
+        if terminated or (limit is not None and self._steps_taken >= limit):
+            info.update(self._episode_info())
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), reward, terminated, False, info
+
+    def _residual_ctrl(self, action_tail):
+        if not self._assist:
+            return np.zeros(3), 0.0
+        return action_tail * self._residual_peak, float(np.mean(action_tail ** 2))
+
+
+class GaitTrackTorqueEnv(_GaitTrackEnv, utils.EzPickle):
+    """Torque-driven tracking: 7 normalised joint torques (+3 pelvis residuals with assist)."""
+
+    def __init__(self, xml_file="hat2d.xml", frame_skip=4, trial=None, cycle_body="calcn_r",
+                 reward_weights=None, effort_weight=0.05, assist=False, assist_weight=0.1,
+                 reference_steps=(1, 5, 10), pelvis_height_range=(0.75, 1.25),
+                 max_tilt_error=0.6, max_pose_error=0.6, max_tx_error=0.5,
+                 reset_noise_scale=0.01, **kwargs):
+        utils.EzPickle.__init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights,
+                                effort_weight, assist, assist_weight, reference_steps,
+                                pelvis_height_range, max_tilt_error, max_pose_error,
+                                max_tx_error, reset_noise_scale, **kwargs)
+        _GaitTrackEnv.__init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights,
+                               effort_weight, assist, assist_weight, reference_steps,
+                               pelvis_height_range, max_tilt_error, max_pose_error,
+                               max_tx_error, reset_noise_scale, 0, {}, kwargs)
+        m = self.model
+        self._motor_ids = np.array([m.actuator(f"{j}_motor").id for j in JOINTS])
+        self.peak_torque = m.actuator_ctrlrange[self._motor_ids, 1].copy()
+        self._ids = np.concatenate([self._motor_ids, self._residual_ids])
+        self._set_action_space()
+
+    def _set_action_space(self):
+        n = 7 + (3 if getattr(self, "_assist", False) else 0)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+        self._set_action_bounds()
+        return self.action_space
+
+    def _apply(self, action):
+        residual, res_effort = self._residual_ctrl(action[7:])
+        self._simulate(self._ids, np.concatenate([action[:7] * self.peak_torque, residual]))
+        return float(np.mean(action[:7] ** 2)), res_effort
+
+    def _joint_torque(self):
+        return self.data.qfrc_actuator[self._joint_dofs]
+
+
+class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
+    """MTG-driven tracking: 14 MTG excitations (+3 pelvis residuals with assist).
+
+    Extra keyword arguments: ``activation_dynamics`` (default True), ``passive``,
+    ``damping``, ``smooth_fv`` (:class:`~mtg_envs.mtg.MTGOptions`), ``mtg_params``
+    (default :data:`~mtg_envs.mtg.HAT2D`, thesis Table 3), ``mtg_backend`` (``"auto"``,
+    ``"native"``, ``"numpy"``).
+    """
+
+    def __init__(self, xml_file="hat2d_mtg.xml", frame_skip=4, trial=None,
+                 cycle_body="calcn_r", reward_weights=None, effort_weight=0.05, assist=False,
+                 assist_weight=0.1, reference_steps=(1, 5, 10),
+                 pelvis_height_range=(0.75, 1.25), max_tilt_error=0.6, max_pose_error=0.6,
+                 max_tx_error=0.5, reset_noise_scale=0.01, activation_dynamics=True,
+                 passive=False, damping=False, smooth_fv=False, mtg_params: MTGSet = HAT2D,
+                 mtg_backend="auto", **kwargs):
+        utils.EzPickle.__init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights,
+                                effort_weight, assist, assist_weight, reference_steps,
+                                pelvis_height_range, max_tilt_error, max_pose_error,
+                                max_tx_error, reset_noise_scale, activation_dynamics, passive,
+                                damping, smooth_fv, mtg_params, mtg_backend, **kwargs)
+        mtg_kwargs = dict(mtgs=mtg_params, activation_dynamics=activation_dynamics,
+                          mtg_backend=mtg_backend,
+                          mtg_options=MTGOptions(passive=passive, damping=damping,
+                                                 smooth_fv=smooth_fv))
+        _GaitTrackEnv.__init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights,
+                               effort_weight, assist, assist_weight, reference_steps,
+                               pelvis_height_range, max_tilt_error, max_pose_error,
+                               max_tx_error, reset_noise_scale, 2 * len(mtg_params.joints),
+                               mtg_kwargs, kwargs)
+        self._damping = bool(damping)
+        self._set_action_space()
+
+    def _set_action_space(self):
+        n_mtg = 2 * len(self._mtgs.joints)
+        if getattr(self, "_assist", False):
+            low = np.r_[np.zeros(n_mtg), -np.ones(3)].astype(np.float32)
+        else:
+            low = np.zeros(n_mtg, dtype=np.float32)
+        self.action_space = spaces.Box(low, np.ones_like(low), dtype=np.float32)
+        self._set_action_bounds()
+        return self.action_space
+
+    def _apply(self, action):
+        n = self.n_mtg
+        residual, res_effort = self._residual_ctrl(action[n:])
+        self._simulate(self._residual_ids, residual, action[:n])
+        return float(np.mean(self.activation ** 2)), res_effort
+
+    def _joint_torque(self):
+        tau = self.data.qfrc_actuator[self._joint_dofs]
+        if self._damping:
+            tau = tau + self.data.qfrc_passive[self._joint_dofs]
+        return tau

@@ -31,7 +31,7 @@
     <light pos="0 -3 4" dir="0 0.6 -0.8" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="0" conaffinity="1" condim="3" friction="0.9 0.005 0.0001"/>
     <body name="pelvis" pos="0 -0.02 0" quat="0.7071067812 0.7071067812 0 0">
-      <camera name="track" mode="trackcom" pos="0 0.05 2.6" xyaxes="1 0 0 0 1 0"/>
+      <camera name="track" mode="trackcom" pos="0 -0.2 3.2" xyaxes="1 0 0 0 1 0"/>
       <joint name="pelvis_tx" type="slide" axis="1 0 0" range="-5 5"/>
       <joint name="pelvis_ty" type="slide" axis="0 1 0" range="-1 2"/>
       <joint name="pelvis_tilt" type="hinge" axis="0 0 1" pos="0 0 0" range="-1.5707963 1.5707963"/>

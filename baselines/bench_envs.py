@@ -1,4 +1,4 @@
-"""Benchmark: env steps/s of the pendulum envs beside Gymnasium's InvertedPendulum-v5.
+"""Benchmark: env steps/s of all mtg_envs environments beside Gymnasium's Walker2d-v5.
 
 Usage: ``python baselines/bench_envs.py [--seconds 2]`` (same as ``mtg-envs bench``).
 """

@@ -1,9 +1,12 @@
 """Environment throughput benchmark: steps per second, as ratios measured in one run.
 
-Each environment is stepped with uniformly random actions (seeded) for a fixed wall
-time after a warm-up; episodes are reset as they end. Figures are env steps per second
-of wall time in this process; ratios are against Gymnasium's InvertedPendulum-v5
-measured in the same run, so they carry across machines better than absolute rates.
+Each environment is stepped with seeded uniform random actions for a fixed wall time
+after a warm-up, resetting when an episode ends (as a training loop would). Figures
+are env steps per second of wall time in this process. Ratios are against Gymnasium's
+Walker2d-v5 (a planar walker with the same physics timestep, 0.002 s, and
+``frame_skip`` 4 as the gait envs) measured in the same run, and against the raw
+``mj_step`` rate of hat2d.xml divided by ``frame_skip`` (the ceiling of any env on that
+model). The MTG cost is profiled separately: one MTG evaluation, numpy and native.
 """
 
 from __future__ import annotations
@@ -12,9 +15,23 @@ import json
 import time
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 
-DEFAULT_IDS = ("InvertedPendulum-v5", "mtg_envs/PendulumTorque-v0", "mtg_envs/PendulumMTG-v0")
+REFERENCE = "Walker2d-v5"
+ENV_IDS = ("Walker2d-v5", "InvertedPendulum-v5", "mtg_envs/PendulumTorque-v0",
+           "mtg_envs/PendulumMTG-v0", "mtg_envs/GaitTrackTorque-v0", "mtg_envs/GaitTrackMTG-v0")
+
+
+def _timed(fn, seconds):
+    fn(max(1, int(50)))  # warm-up
+    n, t0 = 0, time.perf_counter()
+    while True:
+        fn(256)
+        n += 256
+        elapsed = time.perf_counter() - t0
+        if elapsed >= seconds:
+            return n / elapsed
 
 
 def steps_per_second(env_id: str, seconds: float = 2.0, seed: int = 0, **kwargs) -> float:
@@ -22,36 +39,93 @@ def steps_per_second(env_id: str, seconds: float = 2.0, seed: int = 0, **kwargs)
     env.action_space.seed(seed)
     actions = [env.action_space.sample() for _ in range(1024)]
     env.reset(seed=seed)
+    k = [0]
 
-    def run(duration):
-        n, t0 = 0, time.perf_counter()
-        while True:
-            for a in actions:
-                _, _, terminated, truncated, _ = env.step(a)
-                if terminated or truncated:
-                    env.reset()
-            n += len(actions)
-            elapsed = time.perf_counter() - t0
-            if elapsed >= duration:
-                return n / elapsed
+    def run(n):
+        for _ in range(n):
+            _, _, terminated, truncated, _ = env.step(actions[k[0] % 1024])
+            k[0] += 1
+            if terminated or truncated:
+                env.reset()
 
-    run(0.2)  # warm-up
-    rate = run(seconds)
+    rate = _timed(run, seconds)
     env.close()
     return rate
 
 
-def run_benchmark(env_ids=DEFAULT_IDS, seconds: float = 2.0, reference: str = "InvertedPendulum-v5"):
+def raw_mj_step_rate(xml="hat2d.xml", seconds=2.0, seed=0) -> float:
+    """mj_step calls per second of a model standing on the floor with random controls."""
+    from .assets_path import asset_path
+
+    m = mujoco.MjModel.from_xml_path(asset_path(xml))
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(seed)
+    mujoco.mj_resetData(m, d)
+    d.qpos[m.joint("pelvis_ty").qposadr] = 0.95
+    d.ctrl[:] = rng.uniform(-0.1, 0.1, m.nu) * m.actuator_ctrlrange[:, 1]
+
+    def run(n):
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+
+    return _timed(run, seconds)
+
+
+def mtg_call_seconds(backend: str, repeats: int = 20000) -> float:
+    """Seconds per MTGActuation.apply on hat2d_mtg.xml (14 MTGs, activation dynamics)."""
+    from .actuation import MTGActuation
+    from .assets_path import asset_path
+    from .mtg import HAT2D
+
+    m = mujoco.MjModel.from_xml_path(asset_path("hat2d_mtg.xml"))
+    d = mujoco.MjData(m)
+    act = MTGActuation(m, HAT2D, activation_dynamics=True, backend=backend)
+    act.bind(d)
+    act.set_excitation(np.full(14, 0.3))
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        act.apply()
+    return (time.perf_counter() - t0) / repeats
+
+
+def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
+                  progress=True) -> dict:
+    """Measure every env ``rounds`` times, interleaved, and keep each one's best rate.
+
+    Interleaving and taking the best of the rounds keeps a passing load on the machine
+    from favouring whichever env happened to run at a quiet moment.
+    """
     import mtg_envs  # noqa: F401  (registers the environments)
 
+    cases = [(env_id, env_id, {}) for env_id in env_ids]
+    if "mtg_envs/GaitTrackMTG-v0" in env_ids:
+        cases.append(("mtg_envs/GaitTrackMTG-v0 (numpy MTG)", "mtg_envs/GaitTrackMTG-v0",
+                      {"mtg_backend": "numpy"}))
     rates = {}
-    for env_id in env_ids:
-        rates[env_id] = steps_per_second(env_id, seconds)
-    ref = rates.get(reference)
-    print(f"{'environment':32s} {'steps/s':>10s} {'ratio to ' + reference:>32s}")
+    for r in range(rounds):
+        for label, env_id, kwargs in cases:
+            rate = steps_per_second(env_id, seconds, **kwargs)
+            rates[label] = max(rates.get(label, 0.0), rate)
+            if progress:
+                print(f"  round {r + 1}/{rounds} {label}: {rate:.0f} steps/s", flush=True)
+    raw = raw_mj_step_rate(seconds=seconds)
+    mtg_us = {b: 1e6 * min(mtg_call_seconds(b) for _ in range(rounds))
+              for b in ("numpy", "native")}
+    ref = rates[REFERENCE]
+    print(f"\nbest of {rounds} rounds of {seconds:g} s each")
+    print(f"{'environment':40s} {'steps/s':>9s} {'/ ' + REFERENCE:>14s} {'/ raw':>7s}")
     for env_id, rate in rates.items():
-        ratio = f"{rate / ref:.3f}" if ref else "-"
-        print(f"{env_id:32s} {rate:10.0f} {ratio:>32s}")
-    print(json.dumps({"steps_per_second": rates, "reference": reference,
-                      "ratios": {k: v / ref for k, v in rates.items()} if ref else {}}))
-    return rates
+        ratio_raw = f"{rate / (raw / 4):.2f}" if "GaitTrack" in env_id else ""
+        print(f"{env_id:40s} {rate:9.0f} {rate / ref:14.3f} {ratio_raw:>7s}")
+    print(f"{'raw mj_step, hat2d.xml (per physics step)':40s} {raw:9.0f}")
+    print(f"MTG evaluation (14 MTGs + activation dynamics): numpy {mtg_us['numpy']:.1f} us, "
+          f"native {mtg_us['native']:.1f} us per physics step; hat2d mj_step {1e6 / raw:.1f} us")
+    figures = {"steps_per_second": rates, "reference": REFERENCE, "rounds": rounds,
+               "seconds": seconds,
+               "ratio_to_reference": {k: v / ref for k, v in rates.items()},
+               "raw_mj_step_per_second_hat2d": raw,
+               "ratio_to_raw_over_frame_skip": {k: v / (raw / 4) for k, v in rates.items()
+                                                if "GaitTrack" in k},
+               "mtg_call_us": mtg_us}
+    print(json.dumps(figures))
+    return figures

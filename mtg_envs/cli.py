@@ -2,7 +2,8 @@
 
 ``demo``: the pendulum demonstration; ``bench``: env throughput; ``data fetch``/``data
 path``: the subject01 example data; ``convert-osim``: .osim -> MJCF; ``gait-id``: our
-inverse dynamics of the HAT model against OpenSim's on subject01.
+inverse dynamics of the HAT model against OpenSim's on subject01; ``render``: GIFs of a
+gait env's reference motion and of a policy's rollout.
 """
 
 from __future__ import annotations
@@ -34,8 +35,9 @@ def _main(argv=None) -> int:
     demo.add_argument("--no-gait", action="store_true",
                       help="skip the HAT inverse-dynamics check on subject01")
     bench = sub.add_parser("bench", help="environment steps per second, as ratios to "
-                           "InvertedPendulum-v5 measured in the same run")
+                           "Walker2d-v5 and raw mj_step measured in the same run")
     bench.add_argument("--seconds", type=float, default=2.0, help="timed seconds per env")
+    bench.add_argument("--rounds", type=int, default=2, help="interleaved rounds (best kept)")
     data = sub.add_parser("data", help="the subject01 example data")
     data_sub = data.add_subparsers(dest="data_command", required=True)
     fetch = data_sub.add_parser("fetch", help="download the files (sha256-checked) into the "
@@ -53,6 +55,13 @@ def _main(argv=None) -> int:
     gid = sub.add_parser("gait-id", help="inverse dynamics of hat2d.xml on subject01 "
                          "against OpenSim's ID: RMSE table, JSON and figure")
     gid.add_argument("--out", default="out/gait_id", help="output folder")
+    ren = sub.add_parser("render", help="GIF of a gait env's reference motion and of a "
+                         "policy's rollout")
+    ren.add_argument("--env", default="mtg_envs/GaitTrackTorque-v0", help="environment id")
+    ren.add_argument("--out", default="out/render", help="output folder")
+    ren.add_argument("--policy", default="zero",
+                     help="'zero', 'random' or a stable-baselines3 model .zip")
+    ren.add_argument("--steps", type=int, default=250, help="rollout length limit")
     args = parser.parse_args(argv)
 
     if args.command == "demo":
@@ -62,7 +71,7 @@ def _main(argv=None) -> int:
     elif args.command == "bench":
         from .bench import run_benchmark
 
-        run_benchmark(seconds=args.seconds)
+        run_benchmark(seconds=args.seconds, rounds=args.rounds)
     elif args.command == "data":
         from . import data as data_mod
 
@@ -84,6 +93,14 @@ def _main(argv=None) -> int:
 
         for path in convert(args.osim, args.out, name=args.name):
             print(f"wrote {path}")
+    elif args.command == "render":
+        from .render import render_reference, render_rollout
+
+        ref = os.path.join(args.out, "reference.gif")
+        print(f"wrote {ref} ({render_reference(ref, args.env)} frames)")
+        roll = os.path.join(args.out, "rollout.gif")
+        res = render_rollout(roll, args.env, policy=args.policy, steps=args.steps)
+        print(f"wrote {roll} ({res['steps']} steps, return {res['return']:.3f})")
     elif args.command == "gait-id":
         from .gait_report import run_gait_id
 

@@ -17,12 +17,25 @@ def test_demo_writes_costs_and_frames(tmp_path, capsys):
         assert (tmp_path / name).stat().st_size > 1000
 
 
-def test_bench_prints_ratios(capsys):
-    main(["bench", "--seconds", "0.05"])
+def test_bench_prints_ratios(capsys, subject01):
+    from mtg_envs.bench import run_benchmark
+
+    figures = run_benchmark(env_ids=("Walker2d-v5", "mtg_envs/PendulumMTG-v0"), seconds=0.05,
+                            rounds=1, progress=False)
     line = capsys.readouterr().out.strip().splitlines()[-1]
-    figures = json.loads(line)
-    assert figures["ratios"]["InvertedPendulum-v5"] == 1.0
-    assert set(figures["steps_per_second"]) >= {"mtg_envs/PendulumMTG-v0"}
+    assert json.loads(line) == json.loads(json.dumps(figures))
+    assert figures["ratio_to_reference"]["Walker2d-v5"] == 1.0
+    assert figures["mtg_call_us"]["native"] > 0 and figures["raw_mj_step_per_second_hat2d"] > 0
+
+
+def test_render_writes_gifs(tmp_path, subject01):
+    from mtg_envs.render import render_reference, render_rollout
+
+    n = render_reference(str(tmp_path / "ref.gif"), width=64, height=48, stride=20)
+    assert n > 3 and (tmp_path / "ref.gif").stat().st_size > 1000
+    res = render_rollout(str(tmp_path / "roll.gif"), "mtg_envs/GaitTrackMTG-v0", policy="zero",
+                         steps=10, width=64, height=48)
+    assert 1 <= res["steps"] <= 10 and (tmp_path / "roll.gif").exists()
 
 
 def test_gait_id_report(tmp_path, capsys, subject01):

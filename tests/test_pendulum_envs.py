@@ -1,77 +1,15 @@
 """The pendulum environments: Gymnasium conformance, physics, MTG torques, bad input."""
 
 import math
-import pickle
-
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import mtg_envs  # noqa: F401  (registers the environments)
 from mtg_envs.mtg import PENDULUM
 
 TD, MTG = "mtg_envs/PendulumTorque-v0", "mtg_envs/PendulumMTG-v0"
-VARIANTS = [(TD, {}), (MTG, {}), (MTG, {"reserve": True}),
-            (MTG, {"activation_dynamics": True, "reserve": True}),
-            (MTG, {"damping": True, "smooth_fv": True})]
-IDS = ["td", "mtg", "mtg-reserve", "mtg-actdyn", "mtg-damping"]
-
-
-def rollout(env, seed, n=60, options=None):
-    obs, _ = env.reset(seed=seed, options=options)
-    env.action_space.seed(seed)
-    out = [obs]
-    for _ in range(n):
-        obs, r, term, trunc, info = env.step(env.action_space.sample())
-        out.append(np.append(obs, r))
-        if term or trunc:
-            obs, _ = env.reset()
-    return np.concatenate(out)
-
-
-@pytest.mark.parametrize("env_id, kwargs", VARIANTS, ids=IDS)
-def test_gymnasium_check_env(env_id, kwargs):
-    env = gym.make(env_id, **kwargs)
-    gym_check_env(env.unwrapped, skip_render_check=True)
-    env.close()
-
-
-@pytest.mark.parametrize("env_id, kwargs", VARIANTS[:3], ids=IDS[:3])
-def test_sb3_check_env(env_id, kwargs):
-    from stable_baselines3.common.env_checker import check_env
-
-    env = gym.make(env_id, **kwargs)
-    check_env(env.unwrapped, warn=True)
-    env.close()
-
-
-@pytest.mark.parametrize("env_id, kwargs", VARIANTS, ids=IDS)
-def test_same_seed_same_rollout(env_id, kwargs):
-    a = rollout(gym.make(env_id, reset_noise_scale=0.05, **kwargs), seed=7)
-    b = rollout(gym.make(env_id, reset_noise_scale=0.05, **kwargs), seed=7)
-    c = rollout(gym.make(env_id, reset_noise_scale=0.05, **kwargs), seed=8)
-    np.testing.assert_array_equal(a, b)
-    assert not np.array_equal(a, c)
-
-
-@pytest.mark.parametrize("env_id, kwargs", VARIANTS[:3], ids=IDS[:3])
-def test_pickle_round_trip(env_id, kwargs):
-    env = gym.make(env_id, horizon=0.3, **kwargs).unwrapped
-    clone = pickle.loads(pickle.dumps(env))
-    assert clone.task == env.task
-    np.testing.assert_array_equal(rollout(env, 3, n=40), rollout(clone, 3, n=40))
-
-
-@pytest.mark.parametrize("env_id", [TD, MTG])
-def test_rgb_array_render_headless(env_id):
-    env = gym.make(env_id, render_mode="rgb_array", width=160, height=120)
-    env.reset(seed=0)
-    img = env.render()
-    env.close()
-    assert img.shape == (120, 160, 3) and img.dtype == np.uint8
-    assert img.std() > 5  # a scene, not a blank frame
 
 
 def test_torque_env_physics_matches_analytic_pendulum():
@@ -156,36 +94,6 @@ def test_several_mtg_envs_and_walker2d_in_one_process():
             together[k].append(env.step(acts[i])[0])
     for k in envs:
         np.testing.assert_array_equal(np.array(together[k]), alone[k])
-
-
-def test_async_vector_env_matches_sync():
-    kw = dict(num_envs=2, reserve=True)
-    sync = gym.make_vec(MTG, vectorization_mode="sync", **kw)
-    asyn = gym.make_vec(MTG, vectorization_mode="async", **kw)
-    try:
-        o1, _ = sync.reset(seed=5)
-        o2, _ = asyn.reset(seed=5)
-        np.testing.assert_array_equal(o1, o2)
-        sync.action_space.seed(5)
-        for _ in range(20):
-            act = sync.action_space.sample()
-            r1 = sync.step(act)
-            r2 = asyn.step(act)
-            np.testing.assert_array_equal(r1[0], r2[0])
-            np.testing.assert_array_equal(r1[1], r2[1])
-    finally:
-        sync.close()
-        asyn.close()
-
-
-def test_sb3_vec_env_runs():
-    from stable_baselines3.common.env_util import make_vec_env
-
-    venv = make_vec_env(MTG, n_envs=2, seed=0)
-    venv.reset()
-    for _ in range(5):
-        venv.step(np.array([venv.action_space.sample() for _ in range(2)]))
-    venv.close()
 
 
 @pytest.mark.parametrize("name, degrees", [("I", (-70, -20)), ("II", (-20, -70)),

@@ -12,6 +12,8 @@
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 from gymnasium.envs.mujoco import MujocoEnv
@@ -64,7 +66,7 @@ class MTGMujocoEnv(MujocoEnv):
         shape = self.action_space.shape
         if a.shape != shape:
             raise ValueError(f"action has shape {a.shape}, expected {shape}")
-        if not np.isfinite(a).all():
+        if not math.isfinite(float(a.sum())):  # NaN and inf propagate through the sum
             raise ValueError(f"action must be finite, got {a}; a NaN or inf action would "
                              "make the simulation state NaN")
         return np.minimum(np.maximum(a, self._action_low), self._action_high)

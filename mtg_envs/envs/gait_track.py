@@ -209,7 +209,9 @@ class _GaitTrackEnv(MTGMujocoEnv):
         if self.n_mtg:
             parts.append(self.activation)
         parts.append((math.sin(ph), math.cos(ph)))
-        parts += [self.ref.q_at(self._step_index + k)[1:] for k in self._reference_steps]
+        # pelvis_tx (index 0) is not observed, so the per-cycle advance does not matter
+        ref_q, n = self.ref.q, self.ref.n
+        parts += [ref_q[(self._step_index + k) % n, 1:] for k in self._reference_steps]
         return np.concatenate(parts)
 
     def step(self, action):
@@ -218,16 +220,17 @@ class _GaitTrackEnv(MTGMujocoEnv):
         self._step_index += 1
         self._steps_taken += 1
         d = self.data
-        i, _ = self.ref.index(self._step_index)
-        q_ref = self.ref.q_at(self._step_index)
-        dq = d.qpos - q_ref
+        i, cycles = self.ref.index(self._step_index)
+        dq = d.qpos - self.ref.q[i]
+        dq[self.ref.tx_index] -= cycles * self.ref.advance
         e_pose = float(dq[self._joint_qpos] @ dq[self._joint_qpos])
         dv = d.qvel[self._joint_dofs] - self.ref.qdot[i][self._joint_dofs]
         e_vel = float(dv @ dv)
         dp = dq[self._pelvis_qpos]
         e_pelvis = float(dp @ dp)
-        df = d.xpos[self.ref.foot_ids] - self.ref.feet_at(self._step_index)
-        e_feet = float(np.sum(df * df))
+        df = d.xpos[self.ref.foot_ids] - self.ref.feet[i]
+        df[:, 0] -= cycles * self.ref.advance
+        e_feet = float(np.vdot(df, df))
         w = self.reward_weights
         terms = {"pose": w["pose"][0] * math.exp(-w["pose"][1] * e_pose),
                  "velocity": w["velocity"][0] * math.exp(-w["velocity"][1] * e_vel),
@@ -242,7 +245,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
         if self.ref.tau is not None:
             tau = self._joint_torque()
             self._sq_tau += (tau - self.ref.tau[i][self._joint_dofs]) ** 2
-        finite = bool(np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)))
+        finite = math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum()))  # NaN/inf propagate
         height = float(d.qpos[self._pelvis_qpos[1]])
         terminated = bool(
             not finite
@@ -262,7 +265,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
     def _residual_ctrl(self, action_tail):
         if not self._assist:
             return np.zeros(3), 0.0
-        return action_tail * self._residual_peak, float(np.mean(action_tail ** 2))
+        return action_tail * self._residual_peak, float(action_tail @ action_tail) / 3.0
 
 
 class GaitTrackTorqueEnv(_GaitTrackEnv, utils.EzPickle):
@@ -296,7 +299,8 @@ class GaitTrackTorqueEnv(_GaitTrackEnv, utils.EzPickle):
     def _apply(self, action):
         residual, res_effort = self._residual_ctrl(action[7:])
         self._simulate(self._ids, np.concatenate([action[:7] * self.peak_torque, residual]))
-        return float(np.mean(action[:7] ** 2)), res_effort
+        torques = action[:7]
+        return float(torques @ torques) / 7.0, res_effort
 
     def _joint_torque(self):
         return self.data.qfrc_actuator[self._joint_dofs]
@@ -349,7 +353,8 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
         n = self.n_mtg
         residual, res_effort = self._residual_ctrl(action[n:])
         self._simulate(self._residual_ids, residual, action[:n])
-        return float(np.mean(self.activation ** 2)), res_effort
+        a = self.activation
+        return float(a @ a) / n, res_effort
 
     def _joint_torque(self):
         tau = self.data.qfrc_actuator[self._joint_dofs]

@@ -5,6 +5,14 @@ splined (quintic) and sampled every ``dt``. Played past its end it repeats, with
 ``pelvis_tx`` carried over by the cycle's forward displacement, so an episode can last
 several cycles. The small mismatch between the cycle's first and last pose (a real
 trial is not exactly periodic) appears as a step at each wrap.
+
+Treadmill trials: subject01 walks on a treadmill (its pelvis_tx stays near 0.6 m while
+the loaded foot moves backwards at about 1.1 m/s). On MuJoCo's static floor the
+reference must be expressed in the belt's frame, ``x' = x + v t``: a Galilean change
+of frame, which leaves the joint angles, the GRF and the ID torques unchanged and
+keeps the stance foot still. ``ground_speed="auto"`` estimates ``v`` as minus the
+median fore-aft velocity of the feet while they carry more than ``load`` N; an
+overground trial gives ``v`` close to 0 and is left as it is (``|v| < 0.05 m/s``).
 """
 
 from __future__ import annotations
@@ -26,7 +34,8 @@ class CyclicReference:
         feet: bodies whose world positions are tracked.
     """
 
-    def __init__(self, cycle, model: mujoco.MjModel, dt: float, feet=("calcn_r", "calcn_l")):
+    def __init__(self, cycle, model: mujoco.MjModel, dt: float, feet=("calcn_r", "calcn_l"),
+                 ground_speed="auto", load=200.0):
         cols = dof_order(cycle, model)
         t = cycle.time - cycle.time[0]
         self.period = float(t[-1])
@@ -40,7 +49,6 @@ class CyclicReference:
                     np.column_stack([np.interp(grid, t, cycle.id_torques[:, c]) for c in cols]))
         tx = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "pelvis_tx")]
         self.tx_index = int(tx)
-        self.advance = float(q(self.period)[tx] - q(0.0)[tx])  # m per cycle
         data = mujoco.MjData(model)
         ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in feet]
         self.feet = np.zeros((self.n, len(feet), 3))
@@ -49,6 +57,27 @@ class CyclicReference:
             mujoco.mj_kinematics(model, data)
             self.feet[i] = data.xpos[ids]
         self.foot_ids = np.array(ids)
+        if ground_speed == "auto":
+            ground_speed = self._belt_speed(cycle, t, grid, feet, load, dt)
+        self.ground_speed = float(ground_speed)
+        # to the belt frame: x' = x + v t
+        self.q[:, tx] += self.ground_speed * grid
+        self.qdot[:, tx] += self.ground_speed
+        self.feet[:, :, 0] += self.ground_speed * grid[:, None]
+        self.advance = float(q(self.period)[tx] - q(0.0)[tx]) + self.ground_speed * self.period
+
+    def _belt_speed(self, cycle, t, grid, feet, load, dt):
+        v = []
+        for k, body in enumerate(feet):
+            if body not in cycle.loads:
+                continue
+            fy = np.interp(grid, t, cycle.loads[body].force[:, 1])
+            vx = np.gradient(self.feet[:, k, 0], dt)
+            v.extend(vx[fy > load])
+        if not v:
+            return 0.0
+        speed = -float(np.median(v))
+        return speed if abs(speed) >= 0.05 else 0.0
 
     def index(self, step: int) -> tuple[int, int]:
         """(frame within the cycle, number of completed cycles) of an absolute step."""
@@ -59,12 +88,6 @@ class CyclicReference:
         q = self.q[i].copy()
         q[self.tx_index] += k * self.advance
         return q
-
-    def feet_at(self, step: int) -> np.ndarray:
-        i, k = self.index(step)
-        out = self.feet[i].copy()
-        out[:, 0] += k * self.advance
-        return out
 
     def phase(self, step: int) -> float:
         """Gait phase in [0, 1)."""

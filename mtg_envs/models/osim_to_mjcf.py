@@ -208,7 +208,7 @@ class _Writer:
         pad = " " * indent
         lines = [f'{pad}<body name="{b.name}" pos="{_v(pos)}" quat="{_v(_quat(R))}">']
         if root:
-            lines.append(f'{pad}  <camera name="track" mode="trackcom" pos="0 0.05 2.6" '
+            lines.append(f'{pad}  <camera name="track" mode="trackcom" pos="0 -0.2 3.2" '
                          'xyaxes="1 0 0 0 1 0"/>')
         lines += joints
         lines.append(f'{pad}  <inertial pos="{_v(b.com)}" mass="{b.mass:.10g}" '

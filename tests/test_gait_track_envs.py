@@ -1,0 +1,174 @@
+"""Gait tracking environments: reference, reward, termination, episode statistics."""
+
+import math
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import mtg_envs  # noqa: F401
+from mtg_envs.envs.gait_track import DEFAULT_WEIGHTS, JOINTS
+
+TD, MTG = "mtg_envs/GaitTrackTorque-v0", "mtg_envs/GaitTrackMTG-v0"
+
+
+@pytest.fixture(autouse=True)
+def _data(subject01):
+    return subject01
+
+
+def make(env_id=TD, **kw):
+    return gym.make(env_id, **kw).unwrapped
+
+
+def test_phase_option_starts_on_the_reference():
+    env = make(reset_noise_scale=0.0)
+    obs, info = env.reset(seed=0, options={"phase": 0.0})
+    assert info["phase"] == 0.0
+    np.testing.assert_array_equal(env.data.qpos, env.ref.q[0])
+    np.testing.assert_array_equal(env.data.qvel, env.ref.qdot[0])
+    # the reference is the trial's cycle start: subject01 at the right heel strike
+    cycle = env._cycle
+    for j, name in enumerate(env.model.joint(i).name for i in range(env.model.njnt)):
+        assert env.data.qpos[j] == pytest.approx(cycle.q[0, cycle.column(name)], abs=2e-3)
+    env.reset(options={"phase": 0.5})
+    assert env._step_index == env.ref.n // 2
+    with pytest.raises(ValueError, match=r"phase must be a number in \[0, 1\)"):
+        env.reset(options={"phase": 1.5})
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"speed": 1})
+
+
+def test_random_phase_initialisation_is_seeded():
+    env = make()
+    phases = {env.reset(seed=s)[1]["phase"] for s in range(10)}
+    assert len(phases) > 5
+    assert env.reset(seed=3)[1]["phase"] == env.reset(seed=3)[1]["phase"]
+
+
+def test_cyclic_reference_carries_pelvis_forward():
+    """subject01 is on a treadmill: in the belt frame it walks ~1.1 m/s, stance feet still."""
+    env = make()
+    ref = env.ref
+    assert 0.9 < ref.ground_speed < 1.4
+    assert ref.advance == pytest.approx(ref.ground_speed * ref.period, abs=0.05)
+    np.testing.assert_allclose(ref.q_at(ref.n)[ref.tx_index], ref.q[0, ref.tx_index] + ref.advance)
+    assert ref.n == round(ref.period / env.dt)
+    # the loaded right foot barely moves in the belt frame (it moved ~1.1 m/s backwards)
+    cycle = env._cycle
+    fy = np.interp(np.arange(ref.n) * env.dt, cycle.time - cycle.time[0],
+                   cycle.loads["calcn_r"].force[:, 1])
+    vx = np.gradient(ref.feet[:, 0, 0], env.dt)[fy > 500]
+    assert np.median(np.abs(vx)) < 0.15
+
+
+def test_reward_terms_and_weights():
+    env = make(reward_weights={"pose": (1.0, 3.0)}, reset_noise_scale=0.0)
+    env.reset(seed=0, options={"phase": 0.2})
+    _, reward, _, _, info = env.step(np.zeros(7, dtype=np.float32))
+    terms = info["reward_terms"]
+    assert reward == pytest.approx(sum(terms.values()))
+    assert info["reward_weights"]["pose"] == (1.0, 3.0)
+    assert info["reward_weights"]["feet"] == DEFAULT_WEIGHTS["feet"]
+    assert 0 < terms["pose"] <= 1.0 and terms["effort"] == 0.0
+    # the pose term is w exp(-k e) with e the summed squared joint-angle error
+    i, k = env.ref.index(env._step_index)
+    dq = env.data.qpos[env._joint_qpos] - env.ref.q[i][env._joint_qpos]
+    assert terms["pose"] == pytest.approx(math.exp(-3.0 * float(dq @ dq)))
+    with pytest.raises(ValueError, match="unknown reward term"):
+        make(reward_weights={"style": (1, 1)})
+
+
+def test_torque_actions_are_scaled_by_the_mjcf_peaks():
+    env = make()
+    env.reset(seed=0)
+    a = np.linspace(-1, 1, 7).astype(np.float32)
+    env.step(a)
+    np.testing.assert_allclose(env.data.ctrl[env._motor_ids], a * 250.0, rtol=1e-6)
+    np.testing.assert_array_equal(env.data.ctrl[env._residual_ids], 0.0)
+    assist = make(assist=True)
+    assist.reset(seed=0)
+    _, _, _, _, info = assist.step(np.r_[np.zeros(7), [0.5, -0.5, 1.0]].astype(np.float32))
+    np.testing.assert_allclose(assist.data.ctrl[assist._residual_ids], [500, -1000, 500])
+    assert info["reward_terms"]["assist"] == pytest.approx(-0.1 * (0.25 + 0.25 + 1) / 3)
+
+
+def test_mtg_env_drives_activation_dynamics():
+    env = make(MTG)
+    obs, _ = env.reset(seed=0)
+    s = env.observation_structure
+    start = s["qpos"] + s["qvel"]
+    np.testing.assert_array_equal(obs[start:start + 14], 0.0)
+    obs, *_ = env.step(np.ones(14, dtype=np.float32))
+    act = obs[start:start + 14]
+    assert np.all(act > 0) and np.all(act < 1)  # rising with tau_act = 15 ms over 8 ms
+    np.testing.assert_array_equal(act, env.activation)
+
+
+def test_termination_when_the_pelvis_falls():
+    env = make()
+    env.reset(seed=0)
+    qpos = env.data.qpos.copy()
+    qpos[1] = 0.5  # pelvis_ty far below the healthy range
+    env.set_state(qpos, env.data.qvel.copy())
+    _, _, terminated, truncated, info = env.step(np.zeros(7, dtype=np.float32))
+    assert terminated and not truncated
+    assert set(info["tracking_rmse_deg"]) == {"pelvis_tilt", *JOINTS}
+    assert set(info["torque_rmse"]) == set(JOINTS)
+
+
+def test_episode_rmse_is_thesis_eq9():
+    """The episode-end RMSE equals eq. 9 recomputed from the visited states."""
+    env = gym.make(TD, max_episode_steps=6)  # truncation: episode info at step 6
+    base = env.unwrapped
+    env.reset(seed=1, options={"phase": 0.3})
+    errs, tau_errs = [], []
+    info = {}
+    for _ in range(6):
+        _, _, term, trunc, info = env.step(np.full(7, 0.1, dtype=np.float32))
+        q_ref = base.ref.q_at(base._step_index)
+        errs.append(base.data.qpos - q_ref)
+        i, _ = base.ref.index(base._step_index)
+        tau_errs.append(base.data.qfrc_actuator[base._joint_dofs] - base.ref.tau[i][base._joint_dofs])
+        if term:
+            break
+    assert trunc or term
+    rmse = np.sqrt(np.mean(np.square(errs), axis=0))
+    for j in range(base.model.njnt):
+        name = base.model.joint(j).name
+        if name in info["tracking_rmse_deg"]:
+            assert info["tracking_rmse_deg"][name] == pytest.approx(math.degrees(rmse[j]))
+    tau_rmse = np.sqrt(np.mean(np.square(tau_errs), axis=0))
+    for k, joint in enumerate(JOINTS):
+        assert info["torque_rmse"][joint] == pytest.approx(tau_rmse[k])
+
+
+def test_trial_kwarg_reads_opensim_files(subject01):
+    files = {"coordinates": subject01["subject01_walk_IK.mot"],
+             "grf": subject01["subject01_walk_grf.mot"],
+             "external_loads": subject01["subject01_walk_grf.xml"]}
+    env = make(trial=files)
+    assert env.ref.tau is None  # no ID file given
+    env.reset(seed=0)
+    _, _, term, _, info = env.step(np.zeros(7, dtype=np.float32))
+    with pytest.raises(ValueError, match="must give 'coordinates'"):
+        make(trial={"grf": "x"})
+    with pytest.raises(TypeError, match="trial must be"):
+        make(trial=42)
+
+
+def test_reference_played_through_the_model_touches_the_ground():
+    """Reference poses put the loaded foot's contact spheres on the floor (within 1 cm)."""
+    env = make()
+    m, d = env.model, env.data
+    cycle = env._cycle
+    heel = [m.geom("heel_r").id, m.geom("toe_r").id]
+    fy = np.interp(np.arange(env.ref.n) * env.dt, cycle.time - cycle.time[0],
+                   cycle.loads["calcn_r"].force[:, 1])
+    lows = []
+    for i in np.flatnonzero(fy > 500):
+        d.qpos[:] = env.ref.q[i]
+        mujoco.mj_kinematics(m, d)
+        lows.append(min(d.geom_xpos[g][2] - m.geom_size[g][0] for g in heel))
+    assert np.max(np.abs(lows)) < 0.015

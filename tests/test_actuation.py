@@ -97,3 +97,19 @@ def test_damping_option_sets_dof_damping_only_on_its_model():
     MTGActuation(m1, PENDULUM, MTGOptions(damping=True))
     assert m1.dof_damping[0] == pytest.approx(PENDULUM["hinge"].damping)
     assert m2.dof_damping[0] == 0.0
+
+
+def test_without_a_compiler_auto_falls_back_to_numpy(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))  # nothing cached
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    m = model(GOOD)
+    d = mujoco.MjData(m)
+    act = MTGActuation(m, PENDULUM)
+    with pytest.warns(RuntimeWarning, match="using numpy"):
+        act.bind(d)
+    assert act.backend == "numpy"
+    act.set_excitation([0.5, 0.5])
+    assert np.all(np.isfinite(act.apply()))
+    strict = MTGActuation(m, PENDULUM, backend="native")
+    with pytest.raises(Exception):
+        strict.bind(d)

@@ -1,0 +1,105 @@
+"""The thesis' predictive pendulum problem (Table 1), torque-driven and MTG-driven.
+
+States ``q, qdot`` (``|q| <= pi/2``, ``|qdot| <= 100``); controls ``qddot``
+(``|qddot| <= 100``) and ``M_z`` in [-10, 10] N m (TD) or ``tau_reserve`` in [-10, 10]
+N m and the two activations in [0, 1] (MTG). Path constraint: the joint torque of the
+MJCF's inverse dynamics (``assets/pendulum.xml``) equals ``M_z`` (TD) or
+``tau_MF + tau_ME + tau_reserve`` (MTG, thesis eq. 1-4 with the C2 smoothed fV). Cost:
+``0.1 tau^2 + 0.01 qddot^2`` (TD), ``0.1 tau^2 + a_F^2 + a_E^2 + tau_reserve^2`` (MTG),
+integrated over time. Start and end at rest at ``q_ini`` and ``q_fin``; the final time
+is free in ``[T_MIN, T_MAX]`` s (the thesis bounds it without giving the bounds).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import mujoco
+import numpy as np
+
+from ..assets_path import asset_path
+from ..dynamics import inverse_dynamics
+from ..envs.pendulum import preset
+from ..mtg import PENDULUM, MTGOptions, joint_torques
+from .transcription import Problem, solve
+
+T_MIN, T_MAX = 0.2, 4.0
+
+
+#: Initial guesses (final time s, detour amplitude rad): the problem has local optima
+#: (a direct move, or a swing through the other side, as the thesis' Figure 17 shows),
+#: so :func:`predict` starts from each and keeps the best converged solution.
+STARTS = ((1.0, 0.0), (1.5, 1.0), (1.5, -1.0), (2.5, 1.0), (2.5, -1.0))
+
+
+def build(kind: str, q_ini: float, q_fin: float, intervals: int = 50,
+          start=STARTS[0]) -> Problem:
+    model = mujoco.MjModel.from_xml_path(asset_path("pendulum.xml"))
+    ID = inverse_dynamics(model)
+    q, v, qdd = ca.SX.sym("q"), ca.SX.sym("v"), ca.SX.sym("qdd")
+    p = ca.SX.sym("p", 0)
+    tau = ID(q, v, qdd)
+    x = ca.vertcat(q, v)
+    if kind == "TD":
+        mz = ca.SX.sym("Mz")
+        u = ca.vertcat(qdd, mz)
+        g = tau - mz
+        L = 0.1 * tau**2 + 0.01 * qdd**2
+        ulo, uhi = [-100, -10], [100, 10]
+        outputs = {"tau": ca.Function("tau", [x, u, p], [tau])}
+        u_guess = lambda s: [0.0, 0.0]  # noqa: E731
+    elif kind == "MTG":
+        res, a = ca.SX.sym("tau_reserve"), ca.SX.sym("a", 2)
+        u = ca.vertcat(qdd, res, a)
+        _, tau_mtg = joint_torques(q, v, a, PENDULUM.arrays(), MTGOptions(smooth_fv=True))
+        g = tau - (tau_mtg[0] + tau_mtg[1] + res)
+        L = 0.1 * tau**2 + ca.sumsqr(a) + res**2
+        ulo, uhi = [-100, -10, 0, 0], [100, 10, 1, 1]
+        outputs = {"tau": ca.Function("tau", [x, u, p], [tau]),
+                   "mtg": ca.Function("mtg", [x, u, p], [tau_mtg]),
+                   "reserve": ca.Function("reserve", [x, u, p], [res])}
+        u_guess = lambda s: [0.0, 0.0, 0.1, 0.1]  # noqa: E731
+    else:
+        raise ValueError(f"kind must be 'TD' or 'MTG', got {kind!r}")
+    lim = float(model.jnt_range[0, 1])
+    T0, amp = start
+
+    def x_guess(s):
+        q_s = q_ini + s * (q_fin - q_ini) + amp * math.sin(math.pi * s)
+        v_s = ((q_fin - q_ini) + amp * math.pi * math.cos(math.pi * s)) / T0
+        return [min(max(q_s, -lim), lim), v_s]
+
+    return Problem(
+        f=ca.Function("f", [x, u, p], [ca.vertcat(v, qdd)]),
+        g=ca.Function("g", [x, u, p], [g]),
+        L=ca.Function("L", [x, u, p], [L]),
+        mesh=np.linspace(0, 1, intervals + 1), p_at=None,
+        x_bounds=([-lim, -100], [lim, 100]), u_bounds=(ulo, uhi),
+        x_guess=x_guess, u_guess=u_guess, T=(T_MIN, T_MAX, T0),
+        x_initial=[q_ini, 0.0], x_final=[q_fin, 0.0], outputs=outputs)
+
+
+def predict(kind: str, simulation: str = "I", scheme: str = "hermite-simpson",
+            intervals: int = 50, starts=STARTS, **solver_kwargs):
+    """Solve one of the thesis' simulations I-IV (Figure 13) for the TD or MTG model.
+
+    Solved from every initial guess in ``starts``; the converged solution of lowest cost
+    is returned (with ``extra["starts"]`` listing each start's status, cost, iterations
+    and solve time; ``iterations`` and ``solve_s`` of the returned solution are its own,
+    ``extra["total_solve_s"]`` the sum). If no start converges, the best failed one is
+    returned with ``success`` False.
+    """
+    q_ini, q_fin = preset(simulation)
+    tried = []
+    for start in starts:
+        sol = solve(build(kind, q_ini, q_fin, intervals, start), scheme=scheme, **solver_kwargs)
+        tried.append((start, sol))
+    ok = [s for _, s in tried if s.success] or [s for _, s in tried]
+    best = min(ok, key=lambda s: s.cost)
+    best.extra["simulation"] = simulation
+    best.extra["q_ini_deg"], best.extra["q_fin_deg"] = math.degrees(q_ini), math.degrees(q_fin)
+    best.extra["starts"] = [{"T_guess": st[0], "detour_rad": st[1], **s.summary()}
+                            for st, s in tried]
+    best.extra["total_solve_s"] = sum(s.solve_s + s.setup_s for _, s in tried)
+    return best

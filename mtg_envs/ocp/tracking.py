@@ -1,0 +1,264 @@
+"""Tracking of experimental walking with the planar HAT model (thesis Tables 4-6).
+
+Inverse-dynamics formulation, as in the thesis:
+
+* torque-driven (Table 4): states ``q, qdot``; controls ``qddot, tau`` (7 joints);
+  path constraints: pelvis residuals ``= 0`` and ``tau = ID(q, qdot, qddot, GRF)``;
+  cost ``sum (q - q_exp)^2 + 0.1 sum (tau - tau_exp)^2 + 0.01 sum qddot^2``. Table 4
+  prints the last term with ``adot``, which the TD model does not have; as the MTG
+  cost (Table 5) and the pendulum's (Table 1) penalise ``qddot``, that is used here.
+* MTG-driven (Table 5): states ``q, qdot, a`` (14 activations); controls ``qddot, adot``;
+  path constraints: pelvis residuals ``= 0`` and ``ID(...) = tau_MF + tau_ME`` per joint
+  (plus joint damping ``-beta qdot`` when switched on); cost
+  ``w1 sum (q - q_exp)^2 + w2 sum (tau - tau_exp)^2 + w3 sum adot^2 + w4 sum qddot^2``
+  with the weights of Table 6 (cost functions A-D).
+
+Costs are integrated over time (the Lagrange term GPOPS-II integrates). ``q`` sums over
+the thesis' ``q0..q7`` (Table 2: pelvis tilt and the 7 joint angles; the pelvis
+translations, named ``x0, y0`` there, are not tracked but bounded), ``tau`` over the 7
+joints (N m). Units: the thesis' tables (0.59 deg against 3.29 N m for TD with weights
+1 and 0.1) balance only with the angle errors in *degrees* (in radians a 1 deg error
+would cost 3e-4, a 1 N m torque error 0.1, and the optimum trades tens of degrees for
+torque: measured 12 deg mean RMSE); angles are therefore weighted in deg^2. The experimental
+GRF (unfiltered), ``q_exp`` (6 Hz low-pass) and ``tau_exp`` (OpenSim's ID) are
+interpolated linearly at the collocation points. The MTG curves use the C2 smoothed fV
+(``smooth_fv=True``) for IPOPT.
+
+Bounds (from the data, tolerance ``q_tol``): each coordinate within its experimental
+range widened by 0.35 rad (angles) or 0.2 m (translations); velocities within the
+experimental range widened by 3 rad/s or 1 m/s; ``|qddot| <= 200``, ``|tau| <= 500`` N m,
+``0 <= a <= 1``, ``|adot| <= 50`` 1/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import mujoco
+import numpy as np
+
+from ..dynamics import inverse_dynamics
+from ..dynamics.trial_id import dof_order, rmse
+from ..models.osim_to_mjcf import R_WORLD
+from ..mtg import HAT2D, MTGOptions, joint_torques
+from .transcription import Problem, solve
+
+#: Table 6 cost functions: (w1, w2, w3, w4).
+COST_FUNCTIONS = {"A": (1.0, 0.1, 0.001, 0.01), "B": (1.0, 1.0, 0.001, 0.01),
+                  "C": (1.0, 0.1, 0.01, 0.01), "D": (1.0, 0.1, 0.001, 0.1)}
+
+#: Joint order of the thesis' tables (7 and 8 onwards).
+TABLE_JOINTS = ("lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r",
+                "knee_angle_l", "ankle_angle_r", "ankle_angle_l")
+PELVIS = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
+
+
+@dataclass
+class TrackingResult:
+    """A tracking solve and its errors against the experiment (thesis eq. 9, at nodes)."""
+
+    model: str
+    solution: object
+    q_rmse_deg: dict
+    tau_rmse: dict
+    q: np.ndarray        # (nodes, nq) model order
+    tau: np.ndarray      # (nodes, 7) joint torques in model joint order
+    q_exp: np.ndarray
+    tau_exp: np.ndarray
+    time: np.ndarray
+    mtg_torques: np.ndarray | None = None  # (nodes, 14) flexor/extensor per HAT2D joint
+    activations: np.ndarray | None = None
+
+    @property
+    def mean_q_rmse_deg(self):
+        return float(np.mean(list(self.q_rmse_deg.values())))
+
+    @property
+    def mean_tau_rmse(self):
+        return float(np.mean(list(self.tau_rmse.values())))
+
+    def summary(self) -> dict:
+        return {**self.solution.summary(), "q_rmse_deg": self.q_rmse_deg,
+                "tau_rmse_Nm": self.tau_rmse, "mean_q_rmse_deg": self.mean_q_rmse_deg,
+                "mean_tau_rmse_Nm": self.mean_tau_rmse}
+
+
+class TrackingData:
+    """The experimental data of a window, mapped to the model, at any horizon fraction."""
+
+    def __init__(self, cycle, model: mujoco.MjModel):
+        self.cycle = cycle
+        cols = dof_order(cycle, model)
+        self.names = [model.joint(j).name for j in range(model.njnt)]
+        self.joint_dofs = np.array([i for i, n in enumerate(self.names) if n not in PELVIS])
+        self.joints = [self.names[i] for i in self.joint_dofs]
+        is_tr = np.array([n in ("pelvis_tx", "pelvis_ty") for n in self.names])
+        #: cost scale of coordinate errors: deg per rad for the angles q0..q7 of the
+        #: thesis' Table 2; the pelvis translations x0, y0 are not among its q (weight 0)
+        self.q_scale = np.where(is_tr, 0.0, 180.0 / np.pi)
+        self.t = cycle.time - cycle.time[0]
+        self.T = float(self.t[-1])
+        self.q = cycle.q[:, cols]
+        self.qdot = cycle.qdot[:, cols]
+        self.qddot = cycle.qddot[:, cols]
+        if cycle.id_torques is None:
+            raise ValueError("tracking needs the trial's inverse-dynamics torques (tau_exp)")
+        self.tau = cycle.id_torques[:, cols][:, self.joint_dofs]
+        self.bodies = tuple(cycle.loads)
+        loads = []
+        for b in self.bodies:
+            ld = cycle.loads[b]
+            loads.append(np.hstack([ld.force @ R_WORLD.T, ld.point @ R_WORLD.T,
+                                    ld.torque @ R_WORLD.T]))
+        self.loads = np.stack(loads, axis=1)  # (n, nb, 9)
+
+    def interp(self, arr, s):
+        tt = s * self.T
+        flat = arr.reshape(len(self.t), -1)
+        return np.array([np.interp(tt, self.t, flat[:, i]) for i in range(flat.shape[1])])
+
+    def p_at(self, s):
+        """[F (3 x nb), P, T column-major, q_exp (nq), tau_exp (7)] at fraction s."""
+        ld = self.interp(self.loads, s).reshape(len(self.bodies), 9)
+        F, P, T = ld[:, 0:3].T, ld[:, 3:6].T, ld[:, 6:9].T
+        return np.concatenate([F.ravel(order="F"), P.ravel(order="F"), T.ravel(order="F"),
+                               self.interp(self.q, s), self.interp(self.tau, s)])
+
+
+def _split_p(p, nb, nq):
+    F = ca.reshape(p[0:3 * nb], 3, nb)
+    P = ca.reshape(p[3 * nb:6 * nb], 3, nb)
+    T = ca.reshape(p[6 * nb:9 * nb], 3, nb)
+    q_exp = p[9 * nb:9 * nb + nq]
+    tau_exp = p[9 * nb + nq:]
+    return F, P, T, q_exp, tau_exp
+
+
+def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
+          options: MTGOptions = MTGOptions(smooth_fv=True), mesh_intervals=None) -> Problem:
+    """The tracking Problem (``kind`` "TD" or "MTG")."""
+    nq = model.nv
+    nb = len(data.bodies)
+    ID = inverse_dynamics(model, data.bodies)
+    nj = len(data.joint_dofs)
+    q, v, qdd = ca.SX.sym("q", nq), ca.SX.sym("v", nq), ca.SX.sym("qdd", nq)
+    p = ca.SX.sym("p", 9 * nb + nq + nj)
+    F, P, T, q_exp, tau_exp = _split_p(p, nb, nq)
+    tau_id = ID(q, v, qdd, F, P, T)
+    pelvis = [i for i in range(nq) if i not in data.joint_dofs]
+    # coordinate errors in the thesis' units: degrees, over q0..q7 (Table 2)
+    dq = (q - q_exp) * ca.DM(data.q_scale)
+    if kind == "TD":
+        tau = ca.SX.sym("tau", nj)
+        x, u = ca.vertcat(q, v), ca.vertcat(qdd, tau)
+        xdot = ca.vertcat(v, qdd)
+        g = ca.vertcat(tau_id[pelvis], tau_id[data.joint_dofs.tolist()] - tau)
+        dtau = tau - tau_exp
+        L = ca.sumsqr(dq) + 0.1 * ca.sumsqr(dtau) + 0.01 * ca.sumsqr(qdd)
+        outputs = {"tau": ca.Function("tau", [x, u, p], [tau])}
+    elif kind == "MTG":
+        w1, w2, w3, w4 = weights or COST_FUNCTIONS["B"]
+        na = 2 * len(HAT2D.joints)
+        a, adot = ca.SX.sym("a", na), ca.SX.sym("adot", na)
+        x, u = ca.vertcat(q, v, a), ca.vertcat(qdd, adot)
+        xdot = ca.vertcat(v, qdd, adot)
+        # HAT2D joint order -> model dofs
+        hat_dofs = [data.names.index(j) for j in HAT2D.joint_names]
+        tau_hat, tau_mtg = joint_torques(ca.vertcat(*[q[i] for i in hat_dofs]),
+                                         ca.vertcat(*[v[i] for i in hat_dofs]), a,
+                                         HAT2D.arrays(), options)
+        tau_model = ca.SX.zeros(nj)
+        for k, j in enumerate(hat_dofs):
+            tau_model[list(data.joint_dofs).index(j)] = tau_hat[k]
+        g = ca.vertcat(tau_id[pelvis], tau_id[data.joint_dofs.tolist()] - tau_model)
+        dtau = tau_model - tau_exp
+        L = w1 * ca.sumsqr(dq) + w2 * ca.sumsqr(dtau) + w3 * ca.sumsqr(adot) + w4 * ca.sumsqr(qdd)
+        outputs = {"tau": ca.Function("tau", [x, u, p], [tau_model]),
+                   "mtg": ca.Function("mtg", [x, u, p], [tau_mtg])}
+    else:
+        raise ValueError(f"kind must be 'TD' or 'MTG', got {kind!r}")
+    f = ca.Function("f", [x, u, p], [xdot])
+    gf = ca.Function("g", [x, u, p], [g])
+    Lf = ca.Function("L", [x, u, p], [L])
+
+    # bounds from the data
+    is_tr = np.array([n in ("pelvis_tx", "pelvis_ty") for n in data.names])
+    q_tol = np.where(is_tr, 0.2, 0.35)
+    v_tol = np.where(is_tr, 1.0, 3.0)
+    xlo = [data.q.min(0) - q_tol, data.qdot.min(0) - v_tol]
+    xhi = [data.q.max(0) + q_tol, data.qdot.max(0) + v_tol]
+    ulo, uhi = [np.full(nq, -200.0)], [np.full(nq, 200.0)]
+    if kind == "TD":
+        ulo.append(np.full(nj, -500.0))
+        uhi.append(np.full(nj, 500.0))
+    else:
+        xlo.append(np.zeros(na))
+        xhi.append(np.ones(na))
+        ulo.append(np.full(na, -50.0))
+        uhi.append(np.full(na, 50.0))
+    guess_a = _activation_guess(data, options) if kind == "MTG" else None
+
+    def x_guess(s):
+        parts = [data.interp(data.q, s), data.interp(data.qdot, s)]
+        if guess_a is not None:
+            parts.append(data.interp(guess_a, s))
+        return np.concatenate(parts)
+
+    def u_guess(s):
+        parts = [data.interp(data.qddot, s)]
+        parts.append(data.interp(data.tau, s) if kind == "TD" else np.zeros(na))
+        return np.concatenate(parts)
+
+    n_int = mesh_intervals or (len(data.t) - 1)
+    mesh = np.linspace(0.0, 1.0, n_int + 1)
+    return Problem(f=f, g=gf, L=Lf, mesh=mesh, p_at=data.p_at,
+                   x_bounds=(np.concatenate(xlo), np.concatenate(xhi)),
+                   u_bounds=(np.concatenate(ulo), np.concatenate(uhi)),
+                   x_guess=x_guess, u_guess=u_guess, T=data.T, outputs=outputs)
+
+
+def _activation_guess(data, options):
+    """Activations that give tau_exp on the experimental states (one MTG per sign)."""
+    P = HAT2D.arrays()
+    hat_dofs = [data.names.index(j) for j in HAT2D.joint_names]
+    out = np.zeros((len(data.t), 2 * len(HAT2D.joints)))
+    for i in range(len(data.t)):
+        q, v = data.q[i, hat_dofs], data.qdot[i, hat_dofs]
+        cap = joint_torques(q, v, np.ones(out.shape[1]), P,
+                            MTGOptions(smooth_fv=options.smooth_fv))[1]
+        want = np.array([data.tau[i, list(data.joint_dofs).index(j)] for j in hat_dofs])
+        for k in range(len(hat_dofs)):
+            fl, ex = cap[2 * k], cap[2 * k + 1]
+            if want[k] * fl > 0:
+                out[i, 2 * k] = min(want[k] / fl, 1.0)
+            elif want[k] * ex > 0:
+                out[i, 2 * k + 1] = min(want[k] / ex, 1.0)
+    return np.clip(out, 0.01, 1.0)
+
+
+def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping=False,
+          scheme="hermite-simpson", mesh_intervals=None, **solver_kwargs) -> TrackingResult:
+    """Solve one tracking study and compute its RMSE against the experiment."""
+    data = TrackingData(cycle, model)
+    opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
+    problem = build(data, model, kind, COST_FUNCTIONS[cost] if kind == "MTG" else None, opts,
+                    mesh_intervals)
+    sol = solve(problem, scheme=scheme, **solver_kwargs)
+    nodes = sol.node
+    t = sol.t[nodes]
+    nq = model.nv
+    q = sol.x[nodes, :nq]
+    tau = sol.extra["tau"][nodes]
+    q_exp = np.array([data.interp(data.q, s) for s in t / data.T])
+    tau_exp = np.array([data.interp(data.tau, s) for s in t / data.T])
+    q_err = np.degrees(rmse(q, q_exp))
+    tau_err = rmse(tau, tau_exp)
+    q_rmse = {j: float(q_err[data.names.index(j)]) for j in TABLE_JOINTS}
+    tau_rmse = {j: float(tau_err[data.joints.index(j)]) for j in TABLE_JOINTS}
+    res = TrackingResult(model=kind, solution=sol, q_rmse_deg=q_rmse, tau_rmse=tau_rmse, q=q,
+                         tau=tau, q_exp=q_exp, tau_exp=tau_exp, time=t)
+    if kind == "MTG":
+        res.mtg_torques = sol.extra["mtg"][nodes]
+        res.activations = sol.x[nodes, 2 * nq:]
+    return res

@@ -1,0 +1,207 @@
+"""Direct collocation of an optimal control problem into a sparse NLP (CasADi + IPOPT).
+
+A problem gives, on a mesh of ``N`` intervals:
+
+* states ``x`` (``nx``) with dynamics ``xdot = f(x, u, p)``, controls ``u`` (``nu``),
+  per-point data ``p`` (e.g. measured GRF and reference coordinates at that time);
+* algebraic path constraints ``g(x, u, p) = 0`` and a running cost ``L(x, u, p)``.
+
+Schemes (``scheme``):
+
+* ``"trapezoidal"``: points at the mesh nodes; ``x[k+1] - x[k] = h/2 (f[k] + f[k+1])``;
+  cost by the trapezoidal rule;
+* ``"hermite-simpson"`` (separated form): points at nodes and interval midpoints;
+  ``x[m] = (x[k] + x[k+1])/2 + h/8 (f[k] - f[k+1])``,
+  ``x[k+1] - x[k] = h/6 (f[k] + 4 f[m] + f[k+1])``; cost by Simpson's rule.
+
+The final time is fixed (mesh given in s) or free (``T`` a decision variable, the mesh
+scaled by it). Everything is built as SX and solved by IPOPT with exact second
+derivatives (MUMPS); :class:`Solution` carries the solver's statistics, and a solve
+that did not converge is marked so (``success`` False, ``status`` IPOPT's message).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+SCHEMES = ("trapezoidal", "hermite-simpson")
+
+
+@dataclass
+class Solution:
+    """Result of one NLP solve.
+
+    Attributes:
+        success: IPOPT reported convergence (``Solve_Succeeded`` or ``Solved_To_Acceptable_Level``).
+        status: IPOPT's return status.
+        iterations: IPOPT iterations.
+        setup_s, solve_s: wall time to build the NLP and solver, and of the solve, s.
+        cost: objective value.
+        t: times of the collocation points (nodes and, for Hermite-Simpson, midpoints), s.
+        node: boolean mask of the mesh nodes among the points.
+        x, u: states and controls at the points, ``(n_points, nx)`` / ``(n_points, nu)``.
+        T: final time (s).
+        extra: problem-specific outputs (e.g. MTG torques), arrays over the points.
+    """
+
+    success: bool
+    status: str
+    iterations: int
+    setup_s: float
+    solve_s: float
+    cost: float
+    t: np.ndarray
+    node: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    T: float
+    extra: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        return {"success": self.success, "status": self.status, "iterations": self.iterations,
+                "setup_s": self.setup_s, "solve_s": self.solve_s, "cost": self.cost,
+                "final_time_s": self.T}
+
+
+@dataclass
+class Problem:
+    """An OCP to transcribe.
+
+    Attributes:
+        f: CasADi Function ``(x, u, p) -> xdot``.
+        g: CasADi Function ``(x, u, p) -> path constraint values`` (== 0), or None.
+        L: CasADi Function ``(x, u, p) -> running cost`` (scalar).
+        mesh: fractions of the horizon at the nodes, in [0, 1], increasing (``N + 1``).
+        p_at: callable ``s -> p`` (``s`` the fraction of the horizon) giving the data at
+            any point (nodes and midpoints); or None if ``np == 0``.
+        x_bounds, u_bounds: ``(lower, upper)`` arrays, broadcastable to the points.
+        x_guess, u_guess: callables ``s -> value``.
+        T: final time (s) if fixed, or ``(T_min, T_max, T_guess)`` if free.
+        x_initial, x_final: fixed boundary values (NaN = free), or None.
+        outputs: optional ``{name: Function (x, u, p) -> value}`` evaluated on the solution.
+    """
+
+    f: ca.Function
+    g: ca.Function | None
+    L: ca.Function
+    mesh: np.ndarray
+    p_at: object
+    x_bounds: tuple
+    u_bounds: tuple
+    x_guess: object
+    u_guess: object
+    T: object
+    x_initial: np.ndarray | None = None
+    x_final: np.ndarray | None = None
+    outputs: dict = field(default_factory=dict)
+
+
+def points(mesh, scheme):
+    """Fractions of the horizon of the collocation points and the mask of the nodes."""
+    mesh = np.asarray(mesh, dtype=float)
+    if scheme == "trapezoidal":
+        return mesh.copy(), np.ones(len(mesh), bool)
+    if scheme == "hermite-simpson":
+        s = np.empty(2 * len(mesh) - 1)
+        s[0::2] = mesh
+        s[1::2] = 0.5 * (mesh[:-1] + mesh[1:])
+        node = np.zeros(len(s), bool)
+        node[0::2] = True
+        return s, node
+    raise ValueError(f"unknown scheme {scheme!r}; choose one of {SCHEMES}")
+
+
+def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
+          max_iter: int = 1000, print_level: int = 0, linear_solver: str = "mumps") -> Solution:
+    """Transcribe and solve ``problem``; see the module docstring."""
+    t0 = time.perf_counter()
+    f, g, L = problem.f, problem.g, problem.L
+    nx, nu = f.size1_in(0), f.size1_in(1)
+    s, node = points(problem.mesh, scheme)
+    npts = len(s)
+    X = ca.SX.sym("X", nx, npts)
+    U = ca.SX.sym("U", nu, npts)
+    free_T = isinstance(problem.T, (tuple, list))
+    Tvar = ca.SX.sym("T") if free_T else ca.SX(float(problem.T))
+    P = [ca.DM(problem.p_at(si)) if problem.p_at is not None else ca.DM.zeros(0, 1) for si in s]
+
+    F = [f(X[:, i], U[:, i], P[i]) for i in range(npts)]
+    Lv = [L(X[:, i], U[:, i], P[i]) for i in range(npts)]
+    cons, lbg, ubg = [], [], []
+    cost = 0
+    mesh = np.asarray(problem.mesh, float)
+    for k in range(len(mesh) - 1):
+        h = Tvar * (mesh[k + 1] - mesh[k])
+        if scheme == "trapezoidal":
+            a, b = k, k + 1
+            cons.append(X[:, b] - X[:, a] - h / 2 * (F[a] + F[b]))
+            cost += h / 2 * (Lv[a] + Lv[b])
+        else:
+            a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
+            cons.append(X[:, m] - (X[:, a] + X[:, b]) / 2 - h / 8 * (F[a] - F[b]))
+            cons.append(X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[m] + F[b]))
+            cost += h / 6 * (Lv[a] + 4 * Lv[m] + Lv[b])
+        lbg += [0.0] * (nx * (1 if scheme == "trapezoidal" else 2))
+        ubg += [0.0] * (nx * (1 if scheme == "trapezoidal" else 2))
+    if g is not None:
+        for i in range(npts):
+            gi = g(X[:, i], U[:, i], P[i])
+            cons.append(gi)
+            lbg += [0.0] * gi.numel()
+            ubg += [0.0] * gi.numel()
+
+    def bounds(b, n):
+        lo, hi = (np.broadcast_to(np.asarray(v, float), (npts, n)).copy() for v in b)
+        return lo, hi
+
+    xlo, xhi = bounds(problem.x_bounds, nx)
+    ulo, uhi = bounds(problem.u_bounds, nu)
+    for fixed, idx in ((problem.x_initial, 0), (problem.x_final, npts - 1)):
+        if fixed is not None:
+            fixed = np.asarray(fixed, float)
+            mask = ~np.isnan(fixed)
+            xlo[idx, mask] = xhi[idx, mask] = fixed[mask]
+    x0 = np.array([problem.x_guess(si) for si in s], float).reshape(npts, nx)
+    u0 = np.array([problem.u_guess(si) for si in s], float).reshape(npts, nu)
+    w = [ca.vec(X), ca.vec(U)]
+    lbw = [xlo.ravel(), ulo.ravel()]     # vec() is column-major: point by point
+    ubw = [xhi.ravel(), uhi.ravel()]
+    w0 = [np.clip(x0, xlo, xhi).ravel(), np.clip(u0, ulo, uhi).ravel()]
+    if free_T:
+        T_min, T_max, T_guess = problem.T
+        w.append(Tvar)
+        lbw.append([T_min])
+        ubw.append([T_max])
+        w0.append([T_guess])
+    nlp = {"x": ca.vertcat(*w), "f": cost, "g": ca.vertcat(*cons)}
+    opts = {"ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.print_level": print_level,
+            "ipopt.linear_solver": linear_solver, "print_time": False,
+            "ipopt.sb": "yes"}
+    solver = ca.nlpsol("ocp", "ipopt", nlp, opts)
+    setup = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    sol = solver(x0=np.concatenate([np.ravel(v) for v in w0]),
+                 lbx=np.concatenate([np.ravel(v) for v in lbw]),
+                 ubx=np.concatenate([np.ravel(v) for v in ubw]),
+                 lbg=np.array(lbg), ubg=np.array(ubg))
+    solve_s = time.perf_counter() - t1
+    stats = solver.stats()
+    wopt = np.asarray(sol["x"]).ravel()
+    xs = wopt[:nx * npts].reshape(npts, nx)
+    us = wopt[nx * npts:nx * npts + nu * npts].reshape(npts, nu)
+    T = float(wopt[-1]) if free_T else float(problem.T)
+    status = stats.get("return_status", "unknown")
+    out = Solution(success=bool(stats.get("success", False)), status=status,
+                   iterations=int(stats.get("iter_count", -1)), setup_s=setup, solve_s=solve_s,
+                   cost=float(sol["f"]), t=s * T, node=node, x=xs, u=us, T=T)
+    for name, fun in problem.outputs.items():
+        out.extra[name] = np.array([np.asarray(fun(xs[i], us[i], P[i])).ravel()
+                                    for i in range(npts)])
+    if g is not None:
+        out.extra["path_residual"] = np.array([np.asarray(g(xs[i], us[i], P[i])).ravel()
+                                               for i in range(npts)])
+    return out

@@ -1,0 +1,116 @@
+"""Small, fast versions of the optimal control problems (coarse meshes)."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from mtg_envs.assets_path import asset_path
+from mtg_envs.models import R_WORLD
+from mtg_envs.ocp import predict, track
+from mtg_envs.ocp.transcription import points
+
+
+def test_points_of_the_schemes():
+    s, node = points(np.linspace(0, 1, 3), "hermite-simpson")
+    np.testing.assert_allclose(s, [0, 0.25, 0.5, 0.75, 1])
+    assert node.tolist() == [True, False, True, False, True]
+    with pytest.raises(ValueError, match="unknown scheme"):
+        points([0, 1], "euler")
+
+
+@pytest.mark.parametrize("kind", ["TD", "MTG"])
+def test_pendulum_converges_and_meets_its_constraints(kind):
+    sol = predict(kind, "I", intervals=20)
+    assert sol.success, sol.status
+    q, v = sol.x[:, 0], sol.x[:, 1]
+    assert q[0] == pytest.approx(math.radians(-70)) and q[-1] == pytest.approx(math.radians(-20))
+    assert v[0] == pytest.approx(0, abs=1e-9) and v[-1] == pytest.approx(0, abs=1e-9)
+    assert np.abs(sol.extra["path_residual"]).max() < 1e-6
+    assert np.all(np.abs(q) <= math.pi / 2 + 1e-9)
+    # the torque is the pendulum's: tau = m l^2 qddot + m g l sin q
+    tau = sol.extra["tau"][:, 0]
+    np.testing.assert_allclose(tau, 0.25 * sol.u[:, 0] + 9.81 * 0.5 * np.sin(q), atol=1e-6)
+    if kind == "MTG":
+        mtg = sol.extra["mtg"]
+        assert np.all(mtg[:, 0] >= -1e-9) and np.all(mtg[:, 1] <= 1e-9)  # flexor +, extensor -
+    # as the thesis' Figure 17: the optimum swings through positive angles first
+    assert q.max() > 0.1
+
+
+@pytest.mark.parametrize("kind", ["TD", "MTG"])
+def test_pendulum_optimum_does_not_depend_on_the_scheme(kind):
+    """Trapezoidal and Hermite-Simpson optima agree within 5 % in cost and final time."""
+    a = predict(kind, "II", scheme="trapezoidal", intervals=40)
+    b = predict(kind, "II", scheme="hermite-simpson", intervals=40)
+    assert a.success and b.success
+    assert a.cost == pytest.approx(b.cost, rel=0.05)
+    assert a.T == pytest.approx(b.T, rel=0.05)
+
+
+@pytest.fixture(scope="module")
+def short_window(subject01):
+    from mtg_envs.data import subject01_trial
+
+    return subject01_trial().gait_cycle("calcn_r", fraction=0.25)
+
+
+def test_td_tracking_converges_and_is_consistent_with_the_simulator(short_window):
+    """The OCP's torques and GRF applied to hat2d.xml reproduce its accelerations."""
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    res = track(short_window, model, "TD", scheme="hermite-simpson")
+    sol = res.solution
+    assert sol.success, sol.status
+    assert np.abs(sol.extra["path_residual"]).max() < 1e-6
+    assert res.mean_q_rmse_deg < 3.0 and res.mean_tau_rmse < 10.0
+    # forward dynamics in MuJoCo, contacts and limits off, GRF through xfrc_applied
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    data = mujoco.MjData(model)
+    nq = model.nv
+    t0 = short_window.time[0]
+    joint_dofs = [i for i in range(nq) if model.joint(i).name not in
+                  ("pelvis_tx", "pelvis_ty", "pelvis_tilt")]
+    worst = 0.0
+    for i in np.flatnonzero(sol.node):
+        q, v = sol.x[i, :nq], sol.x[i, nq:2 * nq]
+        qdd, tau = sol.u[i, :nq], sol.u[i, nq:]
+        data.qpos[:], data.qvel[:] = q, v
+        data.qfrc_applied[:] = 0.0
+        data.qfrc_applied[joint_dofs] = tau
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        data.xfrc_applied[:] = 0.0
+        for body, load in short_window.loads.items():
+            k = model.body(body).id
+            tt = t0 + sol.t[i]
+            F = np.array([np.interp(tt, short_window.time, load.force[:, c]) for c in range(3)])
+            P = np.array([np.interp(tt, short_window.time, load.point[:, c]) for c in range(3)])
+            T = np.array([np.interp(tt, short_window.time, load.torque[:, c]) for c in range(3)])
+            F, P, T = R_WORLD @ F, R_WORLD @ P, R_WORLD @ T
+            data.xfrc_applied[k, :3] = F
+            data.xfrc_applied[k, 3:] = T + np.cross(P - data.xipos[k], F)
+        mujoco.mj_forward(model, data)
+        worst = max(worst, np.abs(data.qacc - qdd).max() / max(1.0, np.abs(qdd).max()))
+    assert worst < 1e-6
+
+
+def test_mtg_tracking_converges_on_a_short_window(short_window):
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    res = track(short_window, model, "MTG", cost="B", scheme="trapezoidal", max_iter=3000)
+    sol = res.solution
+    assert sol.success, sol.status
+    assert np.abs(sol.extra["path_residual"]).max() < 1e-5
+    assert np.all(res.activations >= -1e-8) and np.all(res.activations <= 1 + 1e-8)
+    # tau = flexor + extensor, and the flexors push in their flexion direction
+    mtg = res.mtg_torques
+    assert mtg.shape[1] == 14
+    knee_r = 2 * 2  # HAT2D order: lumbar, hip_r, knee_r, ...
+    assert np.all(mtg[:, knee_r] <= 1e-6)  # knee flexor: negative knee_angle torque
+
+
+def test_failed_solve_is_reported_not_presented(short_window):
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    res = track(short_window, model, "TD", scheme="trapezoidal", max_iter=2)
+    assert not res.solution.success
+    assert "Maximum_Iterations" in res.solution.status

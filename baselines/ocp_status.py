@@ -54,8 +54,8 @@ def main():
         print(f"{'':14s} {head}")
         ours_q = [res.q_rmse_deg[j] for j in TABLE_JOINTS] + [res.mean_q_rmse_deg]
         ours_t = [res.tau_rmse[j] for j in TABLE_JOINTS] + [res.mean_tau_rmse]
-        for label, row in ((f"q [deg] ours", ours_q), (f"q [deg] thesis", TABLE11_Q[kind]),
-                           (f"tau [Nm] ours", ours_t), (f"tau [Nm] thesis", TABLE12_TAU[kind])):
+        for label, row in (("q [deg] ours", ours_q), ("q [deg] thesis", TABLE11_Q[kind]),
+                           ("tau [Nm] ours", ours_t), ("tau [Nm] thesis", TABLE12_TAU[kind])):
             print(f"{label:14s} " + " ".join(f"{v:9.2f}" for v in row[:-1]) + f" {row[-1]:7.2f}")
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:

@@ -8,8 +8,9 @@ point are expressed in, and column *prefixes* in the data file: ``force_identifi
 from __future__ import annotations
 
 import os
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+
+from ..xml_files import parse_xml
 
 
 class ExternalLoadsError(ValueError):
@@ -59,10 +60,7 @@ def _text(elem, tag, path, required=True, default=None):
 def read_external_loads(path) -> ExternalLoads:
     """Parse an ExternalLoads ``.xml``; disabled forces are left out."""
     path = os.fspath(path)
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as e:
-        raise ExternalLoadsError(f"{path}: not valid XML ({e})") from None
+    root = parse_xml(path, ExternalLoadsError)
     loads = root if root.tag == "ExternalLoads" else root.find("ExternalLoads")
     if loads is None:
         raise ExternalLoadsError(f"{path}: no <ExternalLoads> element")

@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
 from gymnasium import spaces, utils
 
@@ -55,10 +54,6 @@ PELVIS = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
 DEFAULT_WEIGHTS = {"pose": (0.5, 2.0), "velocity": (0.1, 0.05), "pelvis": (0.2, 20.0),
                    "feet": (0.2, 40.0)}
 """Reward terms: name -> (weight, kernel k)."""
-
-DEFAULT_CAMERA_CONFIG = {"trackbodyid": 1, "distance": 3.0, "elevation": -5.0,
-                         "azimuth": 90.0, "lookat": np.array([0.0, 0.0, 0.9])}
-
 
 def default_cycle():
     """subject01's right gait cycle (needs the data; see mtg_envs.data)."""
@@ -133,7 +128,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
                               **kwargs)
         m = self.model
         names = [m.joint(j).name for j in range(m.njnt)]
-        if tuple(names) != PELVIS + JOINTS[:6] + JOINTS[6:] and set(names) != set(PELVIS + JOINTS):
+        if set(names) != set(PELVIS + JOINTS):
             raise ValueError(f"{xml_file}: expected the hat2d coordinates, found {names}")
         self._joint_dofs = np.array([m.joint(j).dofadr[0] for j in JOINTS])
         self._joint_qpos = np.array([m.joint(j).qposadr[0] for j in JOINTS])

@@ -41,9 +41,6 @@ from .base import MTGMujocoEnv
 PRESETS_DEG = {"I": (-70.0, -20.0), "II": (-20.0, -70.0), "III": (-70.0, 70.0),
                "IV": (-20.0, 70.0)}
 
-DEFAULT_CAMERA_CONFIG = {"distance": 2.0, "elevation": 0.0, "azimuth": 90.0,
-                         "lookat": np.array([0.0, 0.0, -0.15])}
-
 _OPTION_KEYS = ("preset", "q_ini", "q_fin", "horizon")
 
 

@@ -10,11 +10,12 @@ rad); frames are OpenSim's (ground y up).
 from __future__ import annotations
 
 import os
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import CubicSpline
+
+from ..xml_files import parse_xml
 
 
 class OsimFormatError(ValueError):
@@ -151,10 +152,7 @@ def _first_child(elem, where):
 def read_osim(path) -> OsimModel:
     """Parse bodies and joints of an OpenSim 4 model file."""
     path = os.fspath(path)
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as e:
-        raise OsimFormatError(f"{path}: not valid XML ({e})") from None
+    root = parse_xml(path, OsimFormatError)
     model_el = root.find("Model")
     if model_el is None:
         raise OsimFormatError(f"{path}: no <Model> element")

@@ -19,7 +19,7 @@ from mtg_envs.assets_path import asset_path
 from mtg_envs.data import subject01_trial
 from mtg_envs.ocp import predict, track
 from mtg_envs.ocp.thesis_tables import TABLE11_Q, TABLE12_TAU, TABLE13
-from mtg_envs.ocp.tracking import TABLE_JOINTS
+from mtg_envs.ocp.tracking import TABLE_JOINTS, TrackingData, capacity_shortfall
 
 
 def main():
@@ -40,6 +40,14 @@ def main():
                   f"{s.iterations:5d} {s.solve_s:9.3f}", flush=True)
     model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
     cycle = subject01_trial().gait_cycle("calcn_r")
+    short = capacity_shortfall(TrackingData(cycle, model))
+    out["mtg_capacity_shortfall"] = short
+    print("\nTable 3 MTGs at full activation on the experimental motion vs the ID torques:")
+    for j, r in short.items():
+        why = (f"mostly the {r['mtg']} (mean fA {r['fA']:.2f}, fV {r['fV']:.2f})"
+               if r["mtg"] else "")
+        print(f"  {j:18s} short in {100 * r['frames_short']:5.1f}% of frames, RMS "
+              f"{r['rms_shortfall']:5.1f} N m, max {r['max_shortfall']:5.1f} N m {why}")
     kinds = ("TD",) if args.skip_mtg else ("TD", "MTG")
     for kind in kinds:
         t0 = time.perf_counter()

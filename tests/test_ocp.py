@@ -114,3 +114,17 @@ def test_failed_solve_is_reported_not_presented(short_window):
     res = track(short_window, model, "TD", scheme="trapezoidal", max_iter=2)
     assert not res.solution.success
     assert "Maximum_Iterations" in res.solution.status
+
+
+def test_capacity_shortfall_flags_what_the_mtgs_cannot_do(short_window):
+    from mtg_envs.ocp.tracking import TrackingData, capacity_shortfall
+
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    data = TrackingData(short_window, model)
+    base = capacity_shortfall(data)
+    assert set(base) == {"lumbar_extension", "hip_flexion_r", "knee_angle_r", "ankle_angle_r",
+                         "hip_flexion_l", "knee_angle_l", "ankle_angle_l"}
+    data.tau = data.tau * 0.0  # nothing asked: nothing short
+    assert all(r["frames_short"] == 0 for r in capacity_shortfall(data).values())
+    data.tau = np.full_like(data.tau, 1e4)  # beyond every tau0: short everywhere
+    assert all(r["frames_short"] == 1.0 for r in capacity_shortfall(data).values())

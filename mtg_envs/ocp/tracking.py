@@ -292,3 +292,47 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
         res.mtg_torques = sol.extra["mtg"][nodes]
         res.activations = sol.x[nodes, 2 * nq:]
     return res
+
+
+def capacity_shortfall(data: TrackingData, options: MTGOptions = MTGOptions(smooth_fv=True)):
+    """Where the MTGs cannot produce the experimental torques on the experimental motion.
+
+    For every frame and joint, the MTG pulling in the direction of ``tau_exp`` at full
+    activation gives ``tau0 * fA * fV``; the shortfall is how much ``|tau_exp|`` exceeds it.
+    Returns ``{joint: {"frames_short": fraction, "rms_shortfall": N m, "max_shortfall":
+    N m, "mtg": "flexor"/"extensor" most often short, "fA": mean fA, "fV": mean fV of
+    that MTG over its short frames}}``: what the tracking must trade coordinates for.
+    """
+    from ..mtg import active_torque_angle, force_velocity
+
+    P = HAT2D.arrays()
+    hat = [data.names.index(j) for j in HAT2D.joint_names]
+    col = {j: list(data.joints).index(j) for j in HAT2D.joint_names}
+    out = {}
+    short = {j: [] for j in HAT2D.joint_names}
+    for i in range(len(data.t)):
+        theta = P.flexion_sign * data.q[i, hat][P.joint_of]
+        theta_dot = P.flexion_sign * data.qdot[i, hat][P.joint_of]
+        fa = active_torque_angle(theta, P.h, P.k, P.p)
+        fv = force_velocity(P.lengthening_gain * theta_dot, smooth=options.smooth_fv)
+        cap = P.torque_scale * fa * fv
+        for k, j in enumerate(HAT2D.joint_names):
+            want = data.tau[i, col[j]]
+            m = 2 * k if want * cap[2 * k] > 0 else 2 * k + 1
+            gap = abs(want) - abs(cap[m])
+            if gap > 0:
+                short[j].append((gap, "flexor" if m % 2 == 0 else "extensor", fa[m], fv[m]))
+    n = len(data.t)
+    for j in HAT2D.joint_names:
+        rows = short[j]
+        gaps = np.array([r[0] for r in rows]) if rows else np.zeros(0)
+        kinds = [r[1] for r in rows]
+        main = max(set(kinds), key=kinds.count) if kinds else None
+        sel = [r for r in rows if r[1] == main]
+        out[j] = {"frames_short": len(rows) / n,
+                  "rms_shortfall": float(np.sqrt(np.sum(gaps ** 2) / n)),
+                  "max_shortfall": float(gaps.max()) if len(gaps) else 0.0,
+                  "mtg": main,
+                  "fA": float(np.mean([r[2] for r in sel])) if sel else None,
+                  "fV": float(np.mean([r[3] for r in sel])) if sel else None}
+    return out

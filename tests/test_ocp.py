@@ -128,3 +128,24 @@ def test_capacity_shortfall_flags_what_the_mtgs_cannot_do(short_window):
     assert all(r["frames_short"] == 0 for r in capacity_shortfall(data).values())
     data.tau = np.full_like(data.tau, 1e4)  # beyond every tau0: short everywhere
     assert all(r["frames_short"] == 1.0 for r in capacity_shortfall(data).values())
+
+
+def test_mtg_tracking_with_reserve_actuators(short_window):
+    """The optional (non-thesis) reserve torques enter tau and the cost."""
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    res = track(short_window, model, "MTG", scheme="trapezoidal", reserve_weight=1.0,
+                max_iter=3000)
+    sol = res.solution
+    assert sol.success, sol.status
+    nq = model.nv
+    assert sol.u.shape[1] == nq + 14 + 7
+    reserve = sol.u[sol.node][:, -7:]
+    # tau = MTG joint torques + reserve, joint by joint (HAT2D order -> model order)
+    from mtg_envs.mtg import HAT2D
+
+    names = [model.joint(j).name for j in range(model.njnt)]
+    joints = [n for n in names if not n.startswith("pelvis")]
+    for k, joint in enumerate(HAT2D.joint_names):
+        c = joints.index(joint)
+        np.testing.assert_allclose(res.tau[:, c], res.mtg_torques[:, 2 * k]
+                                   + res.mtg_torques[:, 2 * k + 1] + reserve[:, c], atol=1e-6)

@@ -136,8 +136,14 @@ def _split_p(p, nb, nq):
 
 
 def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
-          options: MTGOptions = MTGOptions(smooth_fv=True), mesh_intervals=None) -> Problem:
-    """The tracking Problem (``kind`` "TD" or "MTG")."""
+          options: MTGOptions = MTGOptions(smooth_fv=True), mesh_intervals=None,
+          reserve_weight=None) -> Problem:
+    """The tracking Problem (``kind`` "TD" or "MTG").
+
+    ``reserve_weight`` (MTG only; not in the thesis, whose MTG problem has no reserve):
+    add a reserve torque per joint (|tau_r| <= 500 N m) to the MTG torques, penalised by
+    ``reserve_weight * sum tau_r^2`` in the cost.
+    """
     nq = model.nv
     nb = len(data.bodies)
     ID = inverse_dynamics(model, data.bodies)
@@ -161,7 +167,8 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         w1, w2, w3, w4 = weights or COST_FUNCTIONS["B"]
         na = 2 * len(HAT2D.joints)
         a, adot = ca.SX.sym("a", na), ca.SX.sym("adot", na)
-        x, u = ca.vertcat(q, v, a), ca.vertcat(qdd, adot)
+        reserve = ca.SX.sym("reserve", nj if reserve_weight is not None else 0)
+        x, u = ca.vertcat(q, v, a), ca.vertcat(qdd, adot, reserve)
         xdot = ca.vertcat(v, qdd, adot)
         # HAT2D joint order -> model dofs
         hat_dofs = [data.names.index(j) for j in HAT2D.joint_names]
@@ -171,9 +178,13 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         tau_model = ca.SX.zeros(nj)
         for k, j in enumerate(hat_dofs):
             tau_model[list(data.joint_dofs).index(j)] = tau_hat[k]
+        if reserve_weight is not None:
+            tau_model = tau_model + reserve
         g = ca.vertcat(tau_id[pelvis], tau_id[data.joint_dofs.tolist()] - tau_model)
         dtau = tau_model - tau_exp
         L = w1 * ca.sumsqr(dq) + w2 * ca.sumsqr(dtau) + w3 * ca.sumsqr(adot) + w4 * ca.sumsqr(qdd)
+        if reserve_weight is not None:
+            L = L + reserve_weight * ca.sumsqr(reserve)
         outputs = {"tau": ca.Function("tau", [x, u, p], [tau_model]),
                    "mtg": ca.Function("mtg", [x, u, p], [tau_mtg])}
     else:
@@ -197,6 +208,9 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         xhi.append(np.ones(na))
         ulo.append(np.full(na, -50.0))
         uhi.append(np.full(na, 50.0))
+        if reserve_weight is not None:
+            ulo.append(np.full(nj, -500.0))
+            uhi.append(np.full(nj, 500.0))
     guess_a = _activation_guess(data, options) if kind == "MTG" else None
 
     def x_guess(s):
@@ -208,6 +222,8 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
     def u_guess(s):
         parts = [data.interp(data.qddot, s)]
         parts.append(data.interp(data.tau, s) if kind == "TD" else np.zeros(na))
+        if kind == "MTG" and reserve_weight is not None:
+            parts.append(np.zeros(nj))
         return np.concatenate(parts)
 
     n_int = mesh_intervals or (len(data.t) - 1)
@@ -257,11 +273,13 @@ def _warm_start_from_td(problem, data, model, cycle, options, scheme, mesh_inter
         return np.array([np.interp(s, s_pts, arr[:, i]) for i in range(arr.shape[1])])
 
     problem.x_guess = lambda s: np.concatenate([at(td.x, s), at(acts, s)])
-    problem.u_guess = lambda s: np.concatenate([at(td.u[:, :nq], s), np.zeros(acts.shape[1])])
+    n_extra = problem.u_bounds[0].size - nq - acts.shape[1]  # reserve torques, if any
+    problem.u_guess = lambda s: np.concatenate([at(td.u[:, :nq], s),
+                                                np.zeros(acts.shape[1] + n_extra)])
 
 
 def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping=False,
-          scheme="hermite-simpson", mesh_intervals=None, warm_start=True,
+          scheme="hermite-simpson", mesh_intervals=None, warm_start=True, reserve_weight=None,
           **solver_kwargs) -> TrackingResult:
     """Solve one tracking study and compute its RMSE against the experiment.
 
@@ -271,7 +289,7 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     data = TrackingData(cycle, model)
     opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
     problem = build(data, model, kind, COST_FUNCTIONS[cost] if kind == "MTG" else None, opts,
-                    mesh_intervals)
+                    mesh_intervals, reserve_weight)
     if kind == "MTG" and warm_start:
         _warm_start_from_td(problem, data, model, cycle, opts, scheme, mesh_intervals)
     sol = solve(problem, scheme=scheme, **solver_kwargs)

@@ -52,6 +52,14 @@ def _main(argv=None) -> int:
     conv.add_argument("osim", help="the .osim file")
     conv.add_argument("--out", default=".", help="output folder")
     conv.add_argument("--name", default="hat2d", help="model name (file prefix)")
+    rep = sub.add_parser("reproduce", help="the thesis' optimal control experiments: "
+                         "results.json, Tables 7-13 beside the thesis', figures, report")
+    rep.add_argument("--out", default="out/reproduce", help="output folder")
+    rep.add_argument("--quick", action="store_true", help="a subset (about a minute)")
+    rep.add_argument("--fraction", type=float, default=None,
+                     help="fraction of the gait cycle (default 1.0; 0.8 with --quick)")
+    rep.add_argument("--scheme", default="trapezoidal",
+                     choices=["trapezoidal", "hermite-simpson"], help="tracking collocation")
     gid = sub.add_parser("gait-id", help="inverse dynamics of hat2d.xml on subject01 "
                          "against OpenSim's ID: RMSE table, JSON and figure")
     gid.add_argument("--out", default="out/gait_id", help="output folder")
@@ -101,6 +109,11 @@ def _main(argv=None) -> int:
         roll = os.path.join(args.out, "rollout.gif")
         res = render_rollout(roll, args.env, policy=args.policy, steps=args.steps)
         print(f"wrote {roll} ({res['steps']} steps, return {res['return']:.3f})")
+    elif args.command == "reproduce":
+        from .reproduce import run_reproduction
+
+        run_reproduction(args.out, quick=args.quick, fraction=args.fraction,
+                         scheme=args.scheme)
     elif args.command == "gait-id":
         from .gait_report import run_gait_id
 

@@ -56,3 +56,21 @@ def test_missing_data_is_a_clear_error(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("MTG_ENVS_DATA", str(tmp_path / "missing"))
     assert main(["gait-id", "--out", str(tmp_path)]) == 2
     assert "is not a folder" in capsys.readouterr().err
+
+
+def test_reproduce_quick(tmp_path, subject01, capsys):
+    assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 0
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["settings"]["quick"] and res["chosen_cost_function"] == "B"
+    for key, study in {**res["pendulum"], **res["tracking"]}.items():
+        assert study["success"], (key, study["status"])
+    assert set(res["tracking"]["TD"]["q_rmse_deg"]) == {
+        "lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r", "knee_angle_l",
+        "ankle_angle_r", "ankle_angle_l"}
+    tables = (tmp_path / "tables.md").read_text()
+    assert "Table 11" in tables and "| TD, thesis | 0.41 |" in tables
+    for fig in ("fig17_pendulum_I.png", "fig19_pendulum_III.png", "fig21_tracking.png",
+                "fig22_mtg_pairs.png"):
+        assert (tmp_path / fig).stat().st_size > 10000
+    assert "fig21_tracking.png" in (tmp_path / "report.md").read_text()
+    assert "[1/" in capsys.readouterr().out  # progress lines

@@ -16,7 +16,7 @@ and their means, cost, iterations, setup and solve time, status), ``tables.md`` 
 ``report.md`` linking them. A solve that did not converge is marked in every table.
 
 ``quick=True``: simulations I and III, the TD tracking and cost function B only, on
-the thesis' 80 % window with every second frame as mesh node (about a minute here).
+the thesis' 80 % window with every second frame as mesh node (about 15 s here).
 """
 
 from __future__ import annotations

@@ -149,3 +149,17 @@ def test_mtg_tracking_with_reserve_actuators(short_window):
         c = joints.index(joint)
         np.testing.assert_allclose(res.tau[:, c], res.mtg_torques[:, 2 * k]
                                    + res.mtg_torques[:, 2 * k + 1] + reserve[:, c], atol=1e-6)
+
+
+def test_scaling_does_not_change_the_optimum():
+    from mtg_envs.ocp import pendulum as pend
+    from mtg_envs.ocp.transcription import solve
+
+    # simulation III: every initial guess finds the same optimum (no local optima)
+    plain = solve(pend.build("TD", -1.2217, 1.2217, 20))
+    problem = pend.build("TD", -1.2217, 1.2217, 20)
+    problem.x_scale, problem.u_scale, problem.g_scale = [2.0, 5.0], [50.0, 10.0], [10.0]
+    scaled = solve(problem)
+    assert plain.success and scaled.success
+    assert scaled.cost == pytest.approx(plain.cost, rel=1e-6)
+    np.testing.assert_allclose(scaled.x, plain.x, atol=1e-5)

@@ -228,10 +228,20 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
 
     n_int = mesh_intervals or (len(data.t) - 1)
     mesh = np.linspace(0.0, 1.0, n_int + 1)
+    # typical magnitudes (IPOPT sees scaled variables): coordinates 1, velocities 5,
+    # activations 1, accelerations 50, activation rates 10, torques 100; path
+    # constraints (N, N m) 100. Measured on the full cycle, MTG cost B: 311 instead of
+    # 378 iterations, the same optimum within 0.1 deg / 0.1 N m.
+    n_x, n_u = f.size1_in(0), f.size1_in(1)
+    x_scale = np.r_[np.ones(nq), np.full(nq, 5.0), np.ones(n_x - 2 * nq)]
+    u_scale = np.r_[np.full(nq, 50.0), np.full(n_u - nq, 100.0 if kind == "TD" else 10.0)]
+    if kind == "MTG" and reserve_weight is not None:
+        u_scale[-nj:] = 100.0
     return Problem(f=f, g=gf, L=Lf, mesh=mesh, p_at=data.p_at,
                    x_bounds=(np.concatenate(xlo), np.concatenate(xhi)),
                    u_bounds=(np.concatenate(ulo), np.concatenate(uhi)),
-                   x_guess=x_guess, u_guess=u_guess, T=data.T, outputs=outputs)
+                   x_guess=x_guess, u_guess=u_guess, T=data.T, outputs=outputs,
+                   x_scale=x_scale, u_scale=u_scale, g_scale=np.full(gf.size1_out(0), 100.0))
 
 
 def _activation_guess(data, options, q=None, qdot=None, tau=None):

@@ -83,6 +83,9 @@ class Problem:
         T: final time (s) if fixed, or ``(T_min, T_max, T_guess)`` if free.
         x_initial, x_final: fixed boundary values (NaN = free), or None.
         outputs: optional ``{name: Function (x, u, p) -> value}`` evaluated on the solution.
+        x_scale, u_scale, g_scale: typical magnitudes of the states, controls and path
+            constraints (default 1): IPOPT sees ``x / x_scale``, ``g / g_scale``, and the
+            defects scaled like the states.
     """
 
     f: ca.Function
@@ -98,6 +101,9 @@ class Problem:
     x_initial: np.ndarray | None = None
     x_final: np.ndarray | None = None
     outputs: dict = field(default_factory=dict)
+    x_scale: np.ndarray | None = None
+    u_scale: np.ndarray | None = None
+    g_scale: np.ndarray | None = None
 
 
 def points(mesh, scheme):
@@ -123,8 +129,13 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
     nx, nu = f.size1_in(0), f.size1_in(1)
     s, node = points(problem.mesh, scheme)
     npts = len(s)
-    X = ca.SX.sym("X", nx, npts)
-    U = ca.SX.sym("U", nu, npts)
+    xs = np.ones(nx) if problem.x_scale is None else np.asarray(problem.x_scale, float)
+    us = np.ones(nu) if problem.u_scale is None else np.asarray(problem.u_scale, float)
+    Xs = ca.SX.sym("X", nx, npts)  # the NLP's (scaled) variables
+    Us = ca.SX.sym("U", nu, npts)
+    X = ca.diag(ca.DM(xs)) @ Xs
+    U = ca.diag(ca.DM(us)) @ Us
+    inv_xs = ca.DM(1.0 / xs)
     free_T = isinstance(problem.T, (tuple, list))
     Tvar = ca.SX.sym("T") if free_T else ca.SX(float(problem.T))
     P = [ca.DM(problem.p_at(si)) if problem.p_at is not None else ca.DM.zeros(0, 1) for si in s]
@@ -138,19 +149,20 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
         h = Tvar * (mesh[k + 1] - mesh[k])
         if scheme == "trapezoidal":
             a, b = k, k + 1
-            cons.append(X[:, b] - X[:, a] - h / 2 * (F[a] + F[b]))
+            cons.append((X[:, b] - X[:, a] - h / 2 * (F[a] + F[b])) * inv_xs)
             cost += h / 2 * (Lv[a] + Lv[b])
         else:
             a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
-            cons.append(X[:, m] - (X[:, a] + X[:, b]) / 2 - h / 8 * (F[a] - F[b]))
-            cons.append(X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[m] + F[b]))
+            cons.append((X[:, m] - (X[:, a] + X[:, b]) / 2 - h / 8 * (F[a] - F[b])) * inv_xs)
+            cons.append((X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[m] + F[b])) * inv_xs)
             cost += h / 6 * (Lv[a] + 4 * Lv[m] + Lv[b])
         lbg += [0.0] * (nx * (1 if scheme == "trapezoidal" else 2))
         ubg += [0.0] * (nx * (1 if scheme == "trapezoidal" else 2))
     if g is not None:
+        gs = None if problem.g_scale is None else ca.DM(1.0 / np.asarray(problem.g_scale, float))
         for i in range(npts):
             gi = g(X[:, i], U[:, i], P[i])
-            cons.append(gi)
+            cons.append(gi if gs is None else gi * gs)
             lbg += [0.0] * gi.numel()
             ubg += [0.0] * gi.numel()
 
@@ -167,10 +179,11 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
             xlo[idx, mask] = xhi[idx, mask] = fixed[mask]
     x0 = np.array([problem.x_guess(si) for si in s], float).reshape(npts, nx)
     u0 = np.array([problem.u_guess(si) for si in s], float).reshape(npts, nu)
-    w = [ca.vec(X), ca.vec(U)]
-    lbw = [xlo.ravel(), ulo.ravel()]     # vec() is column-major: point by point
-    ubw = [xhi.ravel(), uhi.ravel()]
-    w0 = [np.clip(x0, xlo, xhi).ravel(), np.clip(u0, ulo, uhi).ravel()]
+    w = [ca.vec(Xs), ca.vec(Us)]
+    # vec() is column-major: point by point; bounds and guess in scaled units
+    lbw = [(xlo / xs).ravel(), (ulo / us).ravel()]
+    ubw = [(xhi / xs).ravel(), (uhi / us).ravel()]
+    w0 = [(np.clip(x0, xlo, xhi) / xs).ravel(), (np.clip(u0, ulo, uhi) / us).ravel()]
     if free_T:
         T_min, T_max, T_guess = problem.T
         w.append(Tvar)
@@ -191,17 +204,17 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
     solve_s = time.perf_counter() - t1
     stats = solver.stats()
     wopt = np.asarray(sol["x"]).ravel()
-    xs = wopt[:nx * npts].reshape(npts, nx)
-    us = wopt[nx * npts:nx * npts + nu * npts].reshape(npts, nu)
+    x_sol = wopt[:nx * npts].reshape(npts, nx) * xs
+    u_sol = wopt[nx * npts:nx * npts + nu * npts].reshape(npts, nu) * us
     T = float(wopt[-1]) if free_T else float(problem.T)
     status = stats.get("return_status", "unknown")
     out = Solution(success=bool(stats.get("success", False)), status=status,
                    iterations=int(stats.get("iter_count", -1)), setup_s=setup, solve_s=solve_s,
-                   cost=float(sol["f"]), t=s * T, node=node, x=xs, u=us, T=T)
+                   cost=float(sol["f"]), t=s * T, node=node, x=x_sol, u=u_sol, T=T)
     for name, fun in problem.outputs.items():
-        out.extra[name] = np.array([np.asarray(fun(xs[i], us[i], P[i])).ravel()
+        out.extra[name] = np.array([np.asarray(fun(x_sol[i], u_sol[i], P[i])).ravel()
                                     for i in range(npts)])
     if g is not None:
-        out.extra["path_residual"] = np.array([np.asarray(g(xs[i], us[i], P[i])).ravel()
+        out.extra["path_residual"] = np.array([np.asarray(g(x_sol[i], u_sol[i], P[i])).ravel()
                                                for i in range(npts)])
     return out

@@ -217,12 +217,8 @@ def _write_figures(out_dir, pend, runs, best):
     td, mtg = runs["TD"], runs[f"MTG/{best}"]
     joints = ("hip_flexion_l", "knee_angle_l", "ankle_angle_l", "lumbar_extension")
     fig, axes = plt.subplots(2, len(joints), figsize=(14, 6), sharex=True)
-    model_names = ["pelvis_tx", "pelvis_ty", "pelvis_tilt", "hip_flexion_r", "knee_angle_r",
-                   "ankle_angle_r", "hip_flexion_l", "knee_angle_l", "ankle_angle_l",
-                   "lumbar_extension"]
-    joint_names = [n for n in model_names if not n.startswith("pelvis")]
     for k, j in enumerate(joints):
-        qi, ti = model_names.index(j), joint_names.index(j)
+        qi, ti = td.coordinate_names.index(j), td.joint_names.index(j)
         axes[0, k].plot(td.time, np.degrees(td.q_exp[:, qi]), "k--", label="experiment")
         axes[0, k].plot(td.time, np.degrees(td.q[:, qi]), color="tab:blue", label="TD")
         axes[0, k].plot(mtg.time, np.degrees(mtg.q[:, qi]), color="tab:red", label="MTG")

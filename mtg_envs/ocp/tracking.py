@@ -67,6 +67,8 @@ class TrackingResult:
     q_exp: np.ndarray
     tau_exp: np.ndarray
     time: np.ndarray
+    coordinate_names: tuple = ()  # model order: the columns of q
+    joint_names: tuple = ()       # the columns of tau
     mtg_torques: np.ndarray | None = None  # (nodes, 14) flexor/extensor per HAT2D joint
     activations: np.ndarray | None = None
 
@@ -315,7 +317,8 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     q_rmse = {j: float(q_err[data.names.index(j)]) for j in TABLE_JOINTS}
     tau_rmse = {j: float(tau_err[data.joints.index(j)]) for j in TABLE_JOINTS}
     res = TrackingResult(model=kind, solution=sol, q_rmse_deg=q_rmse, tau_rmse=tau_rmse, q=q,
-                         tau=tau, q_exp=q_exp, tau_exp=tau_exp, time=t)
+                         tau=tau, q_exp=q_exp, tau_exp=tau_exp, time=t,
+                         coordinate_names=tuple(data.names), joint_names=tuple(data.joints))
     if kind == "MTG":
         res.mtg_torques = sol.extra["mtg"][nodes]
         res.activations = sol.x[nodes, 2 * nq:]

@@ -42,6 +42,7 @@ import mujoco
 import numpy as np
 
 from .mtg import MTGOptions, MTGSet, activation_rate, per_unit_torque
+from .mtg.backend import backend_of
 
 BACKEND_ENV = "MTG_ENVS_BACKEND"
 
@@ -59,7 +60,9 @@ class MTGActuation:
         backend: ``"auto"``, ``"native"`` or ``"numpy"`` (see the module docstring).
 
     Use: :meth:`bind` to an ``MjData`` (once), :meth:`set_excitation` once per env
-    step, :meth:`apply` before every ``mj_step``, :meth:`reset` at episode start.
+    step, :meth:`apply` before every ``mj_step``, :meth:`reset` at episode start. Both
+    evaluators run :meth:`_step`, the numpy one directly, the native one as C generated
+    from its CasADi expression.
     """
 
     def __init__(self, model: mujoco.MjModel, mtgs: MTGSet, options: MTGOptions = MTGOptions(),
@@ -79,8 +82,8 @@ class MTGActuation:
         self.qpos_adr, self.dof_adr = self._bind_joints(model)
         self.actuator_ids = self._bind_actuators(model)
         self.names = mtgs.mtg_names
-        self._mtg_qpos = self.qpos_adr[self.params.joint_of]
-        self._mtg_dof = self.dof_adr[self.params.joint_of]
+        self._qpos_idx = self.qpos_adr[self.params.joint_of].tolist()  # per MTG
+        self._dof_idx = self.dof_adr[self.params.joint_of].tolist()
         if options.damping:
             model.dof_damping[self.dof_adr] = self.params.damping
         self._nq, self._nv = model.nq, model.nv
@@ -146,21 +149,29 @@ class MTGActuation:
                               "numpy (slower, same results)", RuntimeWarning, stacklevel=2)
                 self.backend = "numpy"
 
+    def _step(self, qpos, qvel, act, u):
+        """MTG torques about the model coordinates and the next activation.
+
+        One body for both evaluators: called with numpy arrays (the numpy backend) and
+        with CasADi symbols (the expression that is compiled for the native backend).
+        """
+        b = backend_of(qpos, act, u)
+        P = self.params
+        a = act if self.activation_dynamics else u
+        theta = b.take(qpos, self._qpos_idx) * P.flexion_sign
+        theta_dot = b.take(qvel, self._dof_idx) * P.flexion_sign
+        tau = P.torque_scale * per_unit_torque(theta, theta_dot, a, P, self._torque_options)
+        if not self.activation_dynamics:
+            return tau, u
+        rate = activation_rate(u, act, self.mtgs.tau_act, self.mtgs.tau_deact)
+        return tau, b.fmin(b.fmax(act + self.dt * rate, 0.0), 1.0)
+
     def _step_function(self) -> ca.Function:
         """CasADi function (qpos, qvel, act, u) -> (tau per MTG, next act)."""
         qpos, qvel = ca.SX.sym("qpos", self._nq), ca.SX.sym("qvel", self._nv)
         act, u = ca.SX.sym("act", self.n), ca.SX.sym("u", self.n)
-        P = self.params
-        a = act if self.activation_dynamics else u
-        theta = qpos[self._mtg_qpos.tolist(), 0] * P.flexion_sign  # a column, also if nq = 1
-        theta_dot = qvel[self._mtg_dof.tolist(), 0] * P.flexion_sign
-        tau = P.torque_scale * per_unit_torque(theta, theta_dot, a, P, self._torque_options)
-        if self.activation_dynamics:
-            rate = activation_rate(u, act, self.mtgs.tau_act, self.mtgs.tau_deact)
-            nxt = ca.fmin(ca.fmax(act + self.dt * rate, 0.0), 1.0)
-        else:
-            nxt = u
-        return ca.Function("mtg_step_" + self.mtgs.name, [qpos, qvel, act, u], [tau, nxt])
+        return ca.Function("mtg_step_" + self.mtgs.name, [qpos, qvel, act, u],
+                           list(self._step(qpos, qvel, act, u)))
 
     def _build_native(self, data):
         from .native import NativeFunction
@@ -198,39 +209,19 @@ class MTGActuation:
             self._act[0][:] = u
 
     # --- evaluation -------------------------------------------------------------------
-    def torques(self, data: mujoco.MjData, activation: np.ndarray) -> np.ndarray:
-        """Per-MTG torques about each joint's model coordinate, N m (numpy, no state)."""
-        P = self.params
-        theta = data.qpos[self._mtg_qpos] * P.flexion_sign
-        theta_dot = data.qvel[self._mtg_dof] * P.flexion_sign
-        return P.torque_scale * per_unit_torque(theta, theta_dot, activation, P,
-                                                self._torque_options)
-
-    def apply(self, data: mujoco.MjData | None = None) -> np.ndarray:
-        """Write the MTG torques of the current state to ``ctrl``, advance the activation.
-
-        Returns the torques (N m, a buffer overwritten by the next call).
-        """
-        if data is None or data is self._data:
-            data = self._data
-            if data is None:
-                raise RuntimeError("MTGActuation.apply needs bind(data) first")
-            native = self._native
-        else:
-            native = None
-        if native is not None:
-            native[0]()
-        else:
-            a = self._act[0] if self.activation_dynamics else self.excitation
-            self.torque[:] = self.torques(data, a)
-            if self.activation_dynamics:
-                rate = activation_rate(self.excitation, a, self.mtgs.tau_act, self.mtgs.tau_deact)
-                np.clip(a + self.dt * rate, 0.0, 1.0, out=self._act[1])
-            else:
-                self._act[1][:] = self.excitation
-        data.ctrl[self.actuator_ids] = self.torque
-        # swap: the next activation becomes current
-        self._act.reverse()
-        if native is not None:
+    def apply(self) -> np.ndarray:
+        """Write the MTG torques of the bound MjData's state to ``ctrl``, advance the
+        activation. Returns the torques (N m, a buffer overwritten by the next call)."""
+        data = self._data
+        if data is None:
+            raise RuntimeError("MTGActuation.apply needs bind(data) first")
+        if self._native is not None:
+            self._native[0]()
             self._native.reverse()
+        else:
+            tau, nxt = self._step(data.qpos, data.qvel, self._act[0], self.excitation)
+            self.torque[:] = tau
+            self._act[1][:] = nxt
+        data.ctrl[self.actuator_ids] = self.torque
+        self._act.reverse()  # the next activation becomes current
         return self.torque

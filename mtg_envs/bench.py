@@ -24,7 +24,7 @@ ENV_IDS = ("Walker2d-v5", "InvertedPendulum-v5", "mtg_envs/PendulumTorque-v0",
 
 
 def _timed(fn, seconds):
-    fn(max(1, int(50)))  # warm-up
+    fn(50)  # warm-up
     n, t0 = 0, time.perf_counter()
     while True:
         fn(256)

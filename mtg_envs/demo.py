@@ -17,7 +17,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
-from .mtg import joint_torques
+from .mtg import activations_for
 
 
 def min_jerk(q0, q1, t, T):
@@ -54,12 +54,9 @@ class PendulumController:
         space = self.env.action_space
         if self.env.actuation is None:
             return np.clip(np.float32([tau]), space.low, space.high)
-        # MTG: capacity of each MTG at full activation on the current state.
-        P = self.env.actuation.params
-        cap = joint_torques(np.array([obs[0]]), np.array([obs[1]]), np.ones(2), P)[1]
+        # MTG: the wanted torque over the MTG's capacity on the current state
         a = np.zeros(space.shape, dtype=np.float32)
-        a[0] = np.clip(tau / cap[0], 0, 1) if tau > 0 and cap[0] > 1e-9 else 0.0
-        a[1] = np.clip(tau / cap[1], 0, 1) if tau < 0 and cap[1] < -1e-9 else 0.0
+        a[:2] = activations_for(obs[:1], obs[1:2], [tau], self.env.actuation.params)
         return a
 
 

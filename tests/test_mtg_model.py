@@ -164,3 +164,18 @@ def test_joint_damping_term():
     with_d = joint_torques(q, qd, a, P, MTGOptions(damping=True))[0]
     without = joint_torques(q, qd, a, P)[0]
     np.testing.assert_allclose(with_d - without, -P.damping * qd)
+
+
+def test_activations_for_reproduce_reachable_torques():
+    from mtg_envs.mtg import activations_for
+
+    P = HAT2D.arrays()
+    rng = np.random.default_rng(4)
+    for q, qd, _ in zip(*random_state(rng, HAT2D, 20)):
+        cap = joint_torques(q, qd, np.ones(14), P)[1]
+        frac = rng.uniform(-0.9, 0.9, 7)
+        # a torque each joint can reach: a fraction of the flexor's or extensor's capacity
+        tau = np.where(frac > 0, frac * cap[0::2], -frac * cap[1::2])
+        a = activations_for(q, qd, tau, P)
+        assert np.all((a[0::2] == 0) | (a[1::2] == 0))  # one MTG per joint
+        np.testing.assert_allclose(joint_torques(q, qd, a, P)[0], tau, atol=1e-9)

@@ -44,7 +44,6 @@ class MTGMujocoEnv(MujocoEnv):
         if int(frame_skip) != frame_skip or frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
         self._mtgs = mtgs
-        self.activation_dynamics = bool(activation_dynamics)
         MujocoEnv.__init__(self, xml_file, int(frame_skip), observation_space, **kwargs)
         self.actuation = None
         if mtgs is not None:

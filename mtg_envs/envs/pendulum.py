@@ -96,7 +96,7 @@ class _PendulumEnv(MTGMujocoEnv):
                               **mtg_kwargs, **kwargs)
         low, high = self.model.jnt_range[0]
         self._q_limits = (float(low), float(high))
-        self._check_angles(self._task)
+        self._check_task(self._task)
         self.observation_structure = {"qpos": 1, "qvel": 1, "q_fin": 1, "time_left": 1,
                                       "activation": n_extra_obs}
         self._episode = dict(self._task)
@@ -114,11 +114,12 @@ class _PendulumEnv(MTGMujocoEnv):
         }
         if task["q_ini"] is None or task["q_fin"] is None:
             raise ValueError("give a preset or both q_ini and q_fin")
-        if task["horizon"] <= 0:
-            raise ValueError(f"horizon must be positive (s), got {task['horizon']}")
         return task
 
-    def _check_angles(self, task):
+    def _check_task(self, task):
+        """Angles inside the joint range, a horizon of at least one step."""
+        if task["horizon"] <= 0:
+            raise ValueError(f"horizon must be positive (s), got {task['horizon']}")
         low, high = self._q_limits
         for key in ("q_ini", "q_fin"):
             if not low <= task[key] <= high:
@@ -144,9 +145,7 @@ class _PendulumEnv(MTGMujocoEnv):
         for key in ("q_ini", "q_fin", "horizon"):
             if key in options:
                 base[key] = _number(key, options[key])
-        if base["horizon"] <= 0:
-            raise ValueError(f"horizon must be positive (s), got {base['horizon']}")
-        self._check_angles(base)
+        self._check_task(base)
         return base
 
     @property

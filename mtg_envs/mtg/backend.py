@@ -1,7 +1,8 @@
 """Backend switch: one function body for numpy arrays and CasADi symbols.
 
 The MTG equations in :mod:`mtg_envs.mtg.curves` are written against the tiny
-namespace below (``exp``, ``sqrt``, ``where``, ``fmin``, ``fmax``). Which one is
+namespace below (``exp``, ``sqrt``, ``where``, ``fmin``, ``fmax``, and ``take`` to gather
+vector elements by index). Which one is
 used follows the arguments: any CasADi ``SX``/``MX``/``DM`` selects CasADi,
 anything else numpy. Numpy is the simulator's path (vectorised over MTGs);
 CasADi is the optimiser's (symbolic, with exact derivatives).
@@ -25,6 +26,7 @@ NUMPY = SimpleNamespace(
     where=np.where,
     fmin=np.minimum,
     fmax=np.maximum,
+    take=lambda x, idx: x[idx],
 )
 
 if _ca is not None:
@@ -35,6 +37,7 @@ if _ca is not None:
         where=_ca.if_else,
         fmin=_ca.fmin,
         fmax=_ca.fmax,
+        take=lambda x, idx: x[idx, 0],  # a column, also for a 1 x 1 x
     )
     _SYMBOLIC = (_ca.SX, _ca.MX, _ca.DM)
 else:  # pragma: no cover

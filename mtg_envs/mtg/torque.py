@@ -67,10 +67,7 @@ def mtg_torques(theta, theta_dot, a, P: MTGArrays, options: MTGOptions = MTGOpti
 
 def expand(q, P: MTGArrays):
     """Per-MTG flexion angle ``theta = flexion_sign * q[joint]`` of per-joint ``q``."""
-    idx = P.joint_of.tolist()
-    if backend_of(q).name == "casadi":
-        return P.flexion_sign * q[idx, 0]  # keep a column, also for a 1x1 q
-    return P.flexion_sign * q[idx]
+    return P.flexion_sign * backend_of(q).take(q, P.joint_of.tolist())
 
 
 def joint_torques(q, qdot, a, P: MTGArrays, options: MTGOptions = MTGOptions()):
@@ -92,3 +89,21 @@ def joint_torques(q, qdot, a, P: MTGArrays, options: MTGOptions = MTGOptions()):
     if options.damping:
         tau = tau - P.damping * qdot
     return tau, tau_mtg
+
+
+def activations_for(q, qdot, tau, P: MTGArrays, options: MTGOptions = MTGOptions()):
+    """Activations that make the MTGs produce the joint torques ``tau`` (numpy).
+
+    Per joint, only the MTG pulling in the direction of ``tau`` is activated, by
+    ``tau / capacity`` with its capacity the torque at full activation on the state
+    ``(q, qdot)`` (passive elements and damping left out), clipped to [0, 1]. A static
+    allocation: used for initial guesses and simple controllers, not an optimum.
+    """
+    import numpy as np
+
+    no_passive = MTGOptions(smooth_fv=options.smooth_fv)
+    cap = joint_torques(q, qdot, np.ones(len(P.direction)), P, no_passive)[1]
+    want = np.asarray(tau, dtype=float)[P.joint_of]
+    same_sign = want * cap > 0
+    a = np.where(same_sign, want / np.where(same_sign, cap, 1.0), 0.0)
+    return np.clip(a, 0.0, 1.0)

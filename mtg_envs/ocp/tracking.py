@@ -41,7 +41,7 @@ import numpy as np
 from ..dynamics import inverse_dynamics
 from ..dynamics.trial_id import dof_order, rmse
 from ..models.osim_to_mjcf import R_WORLD
-from ..mtg import HAT2D, MTGOptions, joint_torques
+from ..mtg import HAT2D, MTGOptions, activations_for, expand, joint_torques
 from .transcription import Problem, solve
 
 #: Table 6 cost functions: (w1, w2, w3, w4).
@@ -95,6 +95,10 @@ class TrackingData:
         self.names = [model.joint(j).name for j in range(model.njnt)]
         self.joint_dofs = np.array([i for i, n in enumerate(self.names) if n not in PELVIS])
         self.joints = [self.names[i] for i in self.joint_dofs]
+        #: for each joint of the MTG table (HAT2D order): its model dof (column of q) and
+        #: its column among the joint torques (columns of tau)
+        self.hat_dofs = [self.names.index(j) for j in HAT2D.joint_names]
+        self.hat_tau_cols = [self.joints.index(j) for j in HAT2D.joint_names]
         is_tr = np.array([n in ("pelvis_tx", "pelvis_ty") for n in self.names])
         #: cost scale of coordinate errors: deg per rad for the angles q0..q7 of the
         #: thesis' Table 2; the pelvis translations x0, y0 are not among its q (weight 0)
@@ -173,13 +177,11 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         x, u = ca.vertcat(q, v, a), ca.vertcat(qdd, adot, reserve)
         xdot = ca.vertcat(v, qdd, adot)
         # HAT2D joint order -> model dofs
-        hat_dofs = [data.names.index(j) for j in HAT2D.joint_names]
-        tau_hat, tau_mtg = joint_torques(ca.vertcat(*[q[i] for i in hat_dofs]),
-                                         ca.vertcat(*[v[i] for i in hat_dofs]), a,
+        tau_hat, tau_mtg = joint_torques(q[data.hat_dofs, 0], v[data.hat_dofs, 0], a,
                                          HAT2D.arrays(), options)
         tau_model = ca.SX.zeros(nj)
-        for k, j in enumerate(hat_dofs):
-            tau_model[list(data.joint_dofs).index(j)] = tau_hat[k]
+        for k, c in enumerate(data.hat_tau_cols):
+            tau_model[c] = tau_hat[k]
         if reserve_weight is not None:
             tau_model = tau_model + reserve
         g = ca.vertcat(tau_id[pelvis], tau_id[data.joint_dofs.tolist()] - tau_model)
@@ -255,19 +257,10 @@ def _activation_guess(data, options, q=None, qdot=None, tau=None):
     qdot = data.qdot if qdot is None else qdot
     tau = data.tau if tau is None else tau
     P = HAT2D.arrays()
-    hat_dofs = [data.names.index(j) for j in HAT2D.joint_names]
-    out = np.zeros((len(q), 2 * len(HAT2D.joints)))
-    for i in range(len(q)):
-        cap = joint_torques(q[i, hat_dofs], qdot[i, hat_dofs], np.ones(out.shape[1]), P,
-                            MTGOptions(smooth_fv=options.smooth_fv))[1]
-        want = np.array([tau[i, list(data.joint_dofs).index(j)] for j in hat_dofs])
-        for k in range(len(hat_dofs)):
-            fl, ex = cap[2 * k], cap[2 * k + 1]
-            if want[k] * fl > 0:
-                out[i, 2 * k] = min(want[k] / fl, 1.0)
-            elif want[k] * ex > 0:
-                out[i, 2 * k + 1] = min(want[k] / ex, 1.0)
-    return np.clip(out, 0.01, 1.0)
+    out = np.array([activations_for(q[i, data.hat_dofs], qdot[i, data.hat_dofs],
+                                    tau[i, data.hat_tau_cols], P, options)
+                    for i in range(len(q))])
+    return np.clip(out, 0.01, 1.0)  # a small floor keeps every MTG's gradient alive
 
 
 def _warm_start_from_td(problem, data, model, cycle, options, scheme, mesh_intervals):
@@ -337,13 +330,12 @@ def capacity_shortfall(data: TrackingData, options: MTGOptions = MTGOptions(smoo
     from ..mtg import active_torque_angle, force_velocity
 
     P = HAT2D.arrays()
-    hat = [data.names.index(j) for j in HAT2D.joint_names]
-    col = {j: list(data.joints).index(j) for j in HAT2D.joint_names}
+    hat = data.hat_dofs
+    col = dict(zip(HAT2D.joint_names, data.hat_tau_cols))
     out = {}
     short = {j: [] for j in HAT2D.joint_names}
     for i in range(len(data.t)):
-        theta = P.flexion_sign * data.q[i, hat][P.joint_of]
-        theta_dot = P.flexion_sign * data.qdot[i, hat][P.joint_of]
+        theta, theta_dot = expand(data.q[i, hat], P), expand(data.qdot[i, hat], P)
         fa = active_torque_angle(theta, P.h, P.k, P.p)
         fv = force_velocity(P.lengthening_gain * theta_dot, smooth=options.smooth_fv)
         cap = P.torque_scale * fa * fv

@@ -16,8 +16,8 @@ Two interchangeable evaluators compute the same equations (:mod:`mtg_envs.mtg`):
 
 * ``"native"``: the CasADi expression of the MTGs and activation dynamics, generated
   as C by CasADi, compiled once (cached) and called through ctypes on MjData's own
-  buffers (:mod:`mtg_envs.native`): about 1 us per call;
-* ``"numpy"``: the vectorised numpy evaluation (about 15 us per call, numpy's per-call
+  buffers (:mod:`mtg_envs.native`): about 2 us per call for 14 MTGs;
+* ``"numpy"``: the vectorised numpy evaluation (about 22 us per call, numpy's per-call
   overhead).
 
 ``backend="auto"`` (default) uses native code when a C compiler works, else numpy

@@ -5,7 +5,7 @@ Both solve torque-driven tracking of subject01's coordinates with the measured G
 the same window:
 
 * ours: ``mtg_envs.ocp.track(..., "TD")`` on hat2d.xml (thesis Table 4: pelvis residuals
-  constrained to zero, cost on angle errors in deg^2 and 0.1 torque^2), trapezoidal, nodes
+  constrained to zero, cost on angle errors in deg^2 and 0.1 torque^2, in N m), trapezoidal, nodes
   at the 60 Hz frames, IPOPT exact Hessian;
 * Moco: MocoTrack on subject01.osim with the muscles removed, reserve coordinate
   actuators (optimal force 250) on every coordinate (pelvis included: Moco penalises
@@ -15,7 +15,9 @@ the same window:
 
 Prints solve times, their ratio, iterations and the RMSE tables (coordinates in deg
 against the filtered IK, torques in N m against OpenSim's ID) side by side, and writes
-``out/moco_compare.json``.
+``out/moco_compare.json``. Row "ours, w": our TD with the torque weight lowered (decade
+steps from Table 4's 0.1) until it tracks the coordinates at least as closely as Moco,
+to compare the torques at equal coordinate accuracy.
 
 Usage: ``MTG_ENVS_DATA=... python baselines/moco_compare.py [--fraction 0.8] [--intervals 50]``
 """
@@ -142,17 +144,31 @@ def main():
               for j in TABLE_JOINTS}
     moco_tau = {j: float(rmse(moco["tau"][j][keep], tau_exp[:, data.joints.index(j)]))
                 for j in TABLE_JOINTS}
+    # the same comparison at equal coordinate accuracy: our TD with a smaller torque
+    # weight (Table 4 has 0.1), the largest of a decade sweep that tracks the
+    # coordinates at least as closely as Moco does
+    moco_q_mean = float(np.mean(list(moco_q.values())))
+    matched = None
+    for w_tau in (0.1, 0.01, 0.001, 1e-4, 1e-5):
+        matched = track(cycle, model, "TD", scheme="trapezoidal", weights=(1.0, w_tau, 0.0))
+        if matched.mean_q_rmse_deg <= moco_q_mean:
+            break
+    print(f"ours at Moco's coordinate accuracy: torque weight {w_tau:g}, "
+          f"{matched.solution.iterations} iterations, solve {matched.solution.solve_s:.3f} s")
     ratio = moco["solve_s"] / s.solve_s
     print(f"\nsolve time: Moco {moco['solve_s']:.2f} s / ours {s.solve_s:.3f} s = {ratio:.0f}x "
           f"(ours with setup: {s.setup_s + s.solve_s:.2f} s, "
           f"{moco['solve_s'] / (s.setup_s + s.solve_s):.1f}x)")
     print(f"{'':16s}" + "".join(f"{j[:10]:>11s}" for j in TABLE_JOINTS) + f"{'mean':>8s}")
-    for label, d in (("q ours [deg]", ours.q_rmse_deg), ("q Moco [deg]", moco_q),
-                     ("tau ours [Nm]", ours.tau_rmse), ("tau Moco [Nm]", moco_tau)):
+    rows = (("q ours [deg]", ours.q_rmse_deg), ("q ours, w [deg]", matched.q_rmse_deg),
+            ("q Moco [deg]", moco_q), ("tau ours [Nm]", ours.tau_rmse),
+            ("tau ours, w [Nm]", matched.tau_rmse), ("tau Moco [Nm]", moco_tau))
+    for label, d in rows:
         vals = [d[j] for j in TABLE_JOINTS]
         print(f"{label:16s}" + "".join(f"{v:11.2f}" for v in vals) + f"{np.mean(vals):8.2f}")
     out = {"window_s": [t0, t1], "ours": ours.summary(),
            "moco": {k: moco[k] for k in ("success", "status", "iterations", "solve_s")},
+           "ours_at_moco_accuracy": {"torque_weight": w_tau, **matched.summary()},
            "moco_q_rmse_deg": moco_q, "moco_tau_rmse_Nm": moco_tau,
            "solve_time_ratio_moco_over_ours": ratio}
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

@@ -59,7 +59,11 @@ def _main(argv=None) -> int:
     rep.add_argument("--fraction", type=float, default=None,
                      help="fraction of the gait cycle (default 1.0; 0.8 with --quick)")
     rep.add_argument("--scheme", default="trapezoidal",
-                     choices=["trapezoidal", "hermite-simpson"], help="tracking collocation")
+                     choices=["trapezoidal", "hermite-simpson", "radau"],
+                     help="tracking collocation")
+    rep.add_argument("--intervals", type=int, default=None,
+                     help="tracking mesh intervals (default: one per data frame; half "
+                          "with --quick)")
     gid = sub.add_parser("gait-id", help="inverse dynamics of hat2d.xml on subject01 "
                          "against OpenSim's ID: RMSE table, JSON and figure")
     gid.add_argument("--out", default="out/gait_id", help="output folder")
@@ -113,7 +117,7 @@ def _main(argv=None) -> int:
         from .reproduce import run_reproduction
 
         run_reproduction(args.out, quick=args.quick, fraction=args.fraction,
-                         scheme=args.scheme)
+                         scheme=args.scheme, intervals=args.intervals)
     elif args.command == "gait-id":
         from .gait_report import run_gait_id
 

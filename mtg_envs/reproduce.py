@@ -71,7 +71,7 @@ class _Progress:
 
 
 def run_reproduction(out_dir="out/reproduce", quick=False, fraction=None,
-                     scheme="trapezoidal", plots=True) -> dict:
+                     scheme="trapezoidal", plots=True, intervals=None) -> dict:
     os.makedirs(out_dir, exist_ok=True)
     sims = ("I", "III") if quick else ("I", "II", "III", "IV")
     costs = ("B",) if quick else ("A", "B", "C", "D")
@@ -79,7 +79,8 @@ def run_reproduction(out_dir="out/reproduce", quick=False, fraction=None,
     n_tracking = len(costs) + (0 if quick else 1) + 1
     prog = _Progress(2 * len(sims) + n_tracking)
     results = {"settings": {"quick": quick, "fraction_of_gait_cycle": fraction,
-                            "scheme": scheme}, "pendulum": {}, "tracking": {}}
+                            "scheme": scheme, "tracking_mesh_intervals": None},
+               "pendulum": {}, "tracking": {}}
 
     # 1. pendulum
     pend = {}
@@ -96,7 +97,8 @@ def run_reproduction(out_dir="out/reproduce", quick=False, fraction=None,
     model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
     trial = subject01_trial()
     cycle = trial.gait_cycle("calcn_r", fraction=fraction)
-    mesh = (len(cycle.time) - 1) // 2 if quick else None
+    mesh = intervals or ((len(cycle.time) - 1) // 2 if quick else len(cycle.time) - 1)
+    results["settings"]["tracking_mesh_intervals"] = mesh
     runs = {}
 
     def run(key, kind, cost="B", passive=False):
@@ -263,7 +265,8 @@ def _write_report(out_dir, results, tables, figures):
     s = results["settings"]
     lines = ["# mtg_envs: reproduction of the thesis' optimal control experiments", "",
              f"Window: {100 * s['fraction_of_gait_cycle']:.0f} % of subject01's right gait "
-             f"cycle; tracking scheme {s['scheme']}; quick: {s['quick']}. "
+             f"cycle; tracking scheme {s['scheme']}, {s['tracking_mesh_intervals']} mesh "
+             f"intervals; quick: {s['quick']}. "
              f"Chosen cost function: {results['chosen_cost_function']}. "
              "Numbers in `results.json`.", "", tables, "## Figures", ""]
     lines += [f"![{os.path.basename(p)}]({os.path.basename(p)})" for p in figures]

@@ -9,13 +9,18 @@ import pytest
 from mtg_envs.assets_path import asset_path
 from mtg_envs.models import R_WORLD
 from mtg_envs.ocp import predict, track
-from mtg_envs.ocp.transcription import points
+from mtg_envs.ocp.transcription import points, radau_matrices
 
 
 def test_points_of_the_schemes():
     s, node = points(np.linspace(0, 1, 3), "hermite-simpson")
     np.testing.assert_allclose(s, [0, 0.25, 0.5, 0.75, 1])
     assert node.tolist() == [True, False, True, False, True]
+    # Radau degree 3: roots (4 -+ sqrt 6) / 10 and 1 of each interval
+    r1, r2 = (4 - math.sqrt(6)) / 10, (4 + math.sqrt(6)) / 10
+    s, node = points(np.linspace(0, 1, 3), "radau")
+    np.testing.assert_allclose(s, [0, r1 / 2, r2 / 2, 0.5, 0.5 + r1 / 2, 0.5 + r2 / 2, 1])
+    assert node.tolist() == [True, False, False, True, False, False, True]
     with pytest.raises(ValueError, match="unknown scheme"):
         points([0, 1], "euler")
 
@@ -39,14 +44,31 @@ def test_pendulum_converges_and_meets_its_constraints(kind):
     assert q.max() > 0.1
 
 
+def test_radau_matrices_are_exact_for_polynomials():
+    tau, D, w, e = radau_matrices()
+    pts = np.r_[0.0, tau]
+    for n in range(4):  # the interpolant has degree 3: derivatives exact
+        np.testing.assert_allclose(D @ pts ** n, n * tau ** max(n - 1, 0) * (n > 0), atol=1e-12)
+    for n in range(5):  # Radau quadrature with 3 points: exact to degree 4
+        assert w @ tau ** n == pytest.approx(1.0 / (n + 1), abs=1e-12)
+    for n in range(3):  # extrapolation to 0 of a degree-2 polynomial through the roots
+        assert e @ tau ** n == pytest.approx(float(n == 0), abs=1e-12)
+
+
 @pytest.mark.parametrize("kind", ["TD", "MTG"])
 def test_pendulum_optimum_does_not_depend_on_the_scheme(kind):
-    """Trapezoidal and Hermite-Simpson optima agree within 5 % in cost and final time."""
+    """Trapezoidal, Hermite-Simpson and Radau optima agree within 5 % in cost and final
+    time (Hermite-Simpson and Radau, both higher order, within 0.5 %)."""
     a = predict(kind, "II", scheme="trapezoidal", intervals=40)
     b = predict(kind, "II", scheme="hermite-simpson", intervals=40)
-    assert a.success and b.success
+    c = predict(kind, "II", scheme="radau", intervals=20)
+    assert a.success and b.success and c.success
     assert a.cost == pytest.approx(b.cost, rel=0.05)
     assert a.T == pytest.approx(b.T, rel=0.05)
+    assert c.cost == pytest.approx(b.cost, rel=0.005)
+    assert c.T == pytest.approx(b.T, rel=0.005)
+    assert np.abs(c.extra["path_residual"]).max() < 1e-6
+    assert c.collocated.tolist() == [False] + [True] * (len(c.t) - 1)
 
 
 @pytest.fixture(scope="module")
@@ -93,6 +115,19 @@ def test_td_tracking_converges_and_is_consistent_with_the_simulator(short_window
         mujoco.mj_forward(model, data)
         worst = max(worst, np.abs(data.qacc - qdd).max() / max(1.0, np.abs(qdd).max()))
     assert worst < 1e-6
+
+
+def test_radau_tracking_converges_and_extrapolates_the_first_control(short_window):
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    res = track(short_window, model, "TD", scheme="radau", mesh_intervals=8)
+    sol = res.solution
+    assert sol.success, sol.status
+    # IPOPT's tol 1e-6 applies to the scaled constraints (g_scale 100 N, N m)
+    assert np.abs(sol.extra["path_residual"]).max() < 1e-4
+    assert len(sol.t) == 8 * 3 + 1 and sol.node.sum() == 9
+    e = radau_matrices()[3]
+    np.testing.assert_allclose(sol.u[0], e @ sol.u[1:4], atol=1e-8)
+    assert res.mean_q_rmse_deg < 3.0 and res.mean_tau_rmse < 10.0
 
 
 def test_mtg_tracking_converges_on_a_short_window(short_window):

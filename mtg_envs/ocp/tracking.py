@@ -4,9 +4,13 @@ Inverse-dynamics formulation, as in the thesis:
 
 * torque-driven (Table 4): states ``q, qdot``; controls ``qddot, tau`` (7 joints);
   path constraints: pelvis residuals ``= 0`` and ``tau = ID(q, qdot, qddot, GRF)``;
-  cost ``sum (q - q_exp)^2 + 0.1 sum (tau - tau_exp)^2 + 0.01 sum qddot^2``. Table 4
-  prints the last term with ``adot``, which the TD model does not have; as the MTG
-  cost (Table 5) and the pendulum's (Table 1) penalise ``qddot``, that is used here.
+  cost ``sum (q - q_exp)^2 + 0.1 sum (tau - tau_exp)^2``. Table 4 prints a third term,
+  ``0.01 sum adot^2``, over activation rates the TD model does not have: it is read as
+  absent (:data:`TD_WEIGHTS` ``w_qddot = 0``). Reading it as ``0.01 sum qddot^2`` (as in
+  Table 5) is ``weights=(1, 0.1, 0.01)``; measured on subject01's full cycle
+  (trapezoidal, 73 intervals): 0.31 deg / 2.22 N m as read here, 0.87 deg / 2.85 N m
+  with the qddot term (the thesis: 0.59 / 3.29), which trades coordinates for smooth
+  accelerations.
 * MTG-driven (Table 5): states ``q, qdot, a`` (14 activations); controls ``qddot, adot``;
   path constraints: pelvis residuals ``= 0`` and ``ID(...) = tau_MF + tau_ME`` per joint
   (plus joint damping ``-beta qdot`` when switched on); cost
@@ -47,6 +51,9 @@ from .transcription import Problem, solve
 #: Table 6 cost functions: (w1, w2, w3, w4).
 COST_FUNCTIONS = {"A": (1.0, 0.1, 0.001, 0.01), "B": (1.0, 1.0, 0.001, 0.01),
                   "C": (1.0, 0.1, 0.01, 0.01), "D": (1.0, 0.1, 0.001, 0.1)}
+
+#: Table 4 weights of the torque-driven cost: (w_q, w_tau, w_qddot).
+TD_WEIGHTS = (1.0, 0.1, 0.0)
 
 #: Joint order of the thesis' tables (7 and 8 onwards).
 TABLE_JOINTS = ("lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r",
@@ -167,7 +174,8 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         xdot = ca.vertcat(v, qdd)
         g = ca.vertcat(tau_id[pelvis], tau_id[data.joint_dofs.tolist()] - tau)
         dtau = tau - tau_exp
-        L = ca.sumsqr(dq) + 0.1 * ca.sumsqr(dtau) + 0.01 * ca.sumsqr(qdd)
+        w_q, w_tau, w_qdd = weights or TD_WEIGHTS
+        L = w_q * ca.sumsqr(dq) + w_tau * ca.sumsqr(dtau) + w_qdd * ca.sumsqr(qdd)
         outputs = {"tau": ca.Function("tau", [x, u, p], [tau])}
     elif kind == "MTG":
         w1, w2, w3, w4 = weights or COST_FUNCTIONS["B"]
@@ -285,16 +293,20 @@ def _warm_start_from_td(problem, data, model, cycle, options, scheme, mesh_inter
 
 def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping=False,
           scheme="hermite-simpson", mesh_intervals=None, warm_start=True, reserve_weight=None,
-          **solver_kwargs) -> TrackingResult:
+          weights=None, **solver_kwargs) -> TrackingResult:
     """Solve one tracking study and compute its RMSE against the experiment.
+
+    ``weights`` overrides the cost weights: ``(w_q, w_tau, w_qddot)`` for TD (default
+    Table 4, :data:`TD_WEIGHTS`), ``(w1, w2, w3, w4)`` for MTG (default Table 6's ``cost``).
 
     ``warm_start`` (MTG only): start from the TD optimum instead of the raw data. The
     TD solve's time is not included in the MTG solution's statistics.
     """
     data = TrackingData(cycle, model)
     opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
-    problem = build(data, model, kind, COST_FUNCTIONS[cost] if kind == "MTG" else None, opts,
-                    mesh_intervals, reserve_weight)
+    if weights is None and kind == "MTG":
+        weights = COST_FUNCTIONS[cost]
+    problem = build(data, model, kind, weights, opts, mesh_intervals, reserve_weight)
     if kind == "MTG" and warm_start:
         _warm_start_from_td(problem, data, model, cycle, opts, scheme, mesh_intervals)
     sol = solve(problem, scheme=scheme, **solver_kwargs)

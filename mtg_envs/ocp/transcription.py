@@ -12,12 +12,20 @@ Schemes (``scheme``):
   cost by the trapezoidal rule;
 * ``"hermite-simpson"`` (separated form): points at nodes and interval midpoints;
   ``x[m] = (x[k] + x[k+1])/2 + h/8 (f[k] - f[k+1])``,
-  ``x[k+1] - x[k] = h/6 (f[k] + 4 f[m] + f[k+1])``; cost by Simpson's rule.
+  ``x[k+1] - x[k] = h/6 (f[k] + 4 f[m] + f[k+1])``; cost by Simpson's rule;
+* ``"radau"`` (Legendre-Gauss-Radau, the family GPOPS-II uses; degree
+  :data:`RADAU_DEGREE` = 3 per interval): points at the nodes and the interior Radau
+  roots; in each interval the state is the degree-3 polynomial through its start and its
+  3 Radau points (the last is the next node), collocated at those 3 points; cost by
+  Radau quadrature. The mesh's first node is not a collocation point: its control is
+  the extrapolation of the first interval's controls, and neither dynamics nor path
+  constraints are imposed there (``Solution.collocated`` is False there).
 
 The final time is fixed (mesh given in s) or free (``T`` a decision variable, the mesh
 scaled by it). Everything is built as SX and solved by IPOPT with exact second
-derivatives (MUMPS); :class:`Solution` carries the solver's statistics, and a solve
-that did not converge is marked so (``success`` False, ``status`` IPOPT's message).
+derivatives (MUMPS with METIS ordering); variables and constraints are laid out point by
+point, so the KKT matrix is banded. :class:`Solution` carries the solver's statistics,
+and a solve that did not converge is marked so (``success`` False, ``status`` IPOPT's message).
 """
 
 from __future__ import annotations
@@ -28,7 +36,34 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-SCHEMES = ("trapezoidal", "hermite-simpson")
+SCHEMES = ("trapezoidal", "hermite-simpson", "radau")
+RADAU_DEGREE = 3
+
+
+def radau_matrices(d: int = RADAU_DEGREE):
+    """Radau collocation on [0, 1]: roots ``tau`` (``d``, the last 1), the derivative
+    matrix ``D`` (``d x (d+1)``: ``D @ [x(0), x(tau_1..d)] = dx/ds`` at the roots), the
+    quadrature weights ``w`` (``d``) and the extrapolation ``e`` (``d``) of a polynomial
+    through the roots to 0."""
+    tau = np.asarray(ca.collocation_points(d, "radau"), float)
+    pts = np.r_[0.0, tau]
+    D = np.zeros((d, d + 1))
+    for j in range(d + 1):
+        lj = np.poly1d([1.0])
+        for r in range(d + 1):
+            if r != j:
+                lj *= np.poly1d([1.0, -pts[r]]) / (pts[j] - pts[r])
+        D[:, j] = lj.deriv()(tau)
+    w = np.zeros(d)
+    e = np.zeros(d)
+    for j in range(d):
+        mj = np.poly1d([1.0])
+        for r in range(d):
+            if r != j:
+                mj *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
+        w[j] = mj.integ()(1.0)  # Radau quadrature: exact to degree 2 d - 2
+        e[j] = mj(0.0)
+    return tau, D, w, e
 
 
 @dataclass
@@ -41,8 +76,10 @@ class Solution:
         iterations: IPOPT iterations.
         setup_s, solve_s: wall time to build the NLP and solver, and of the solve, s.
         cost: objective value.
-        t: times of the collocation points (nodes and, for Hermite-Simpson, midpoints), s.
+        t: times of the points (nodes, and the midpoints or interior Radau points), s.
         node: boolean mask of the mesh nodes among the points.
+        collocated: mask of the points where dynamics and path constraints are imposed
+            (all but the first for ``"radau"``; all for the other schemes).
         x, u: states and controls at the points, ``(n_points, nx)`` / ``(n_points, nu)``.
         T: final time (s).
         extra: problem-specific outputs (e.g. MTG torques), arrays over the points.
@@ -60,6 +97,7 @@ class Solution:
     u: np.ndarray
     T: float
     extra: dict = field(default_factory=dict)
+    collocated: np.ndarray | None = None
 
     def summary(self) -> dict:
         return {"success": self.success, "status": self.status, "iterations": self.iterations,
@@ -118,12 +156,24 @@ def points(mesh, scheme):
         node = np.zeros(len(s), bool)
         node[0::2] = True
         return s, node
+    if scheme == "radau":
+        tau = radau_matrices()[0]
+        h = np.diff(mesh)
+        s = np.r_[mesh[0], (mesh[:-1, None] + h[:, None] * tau[None, :]).ravel()]
+        s[RADAU_DEGREE::RADAU_DEGREE] = mesh[1:]  # exact node values
+        node = np.zeros(len(s), bool)
+        node[0::RADAU_DEGREE] = True
+        return s, node
     raise ValueError(f"unknown scheme {scheme!r}; choose one of {SCHEMES}")
 
 
 def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
-          max_iter: int = 1000, print_level: int = 0, linear_solver: str = "mumps") -> Solution:
-    """Transcribe and solve ``problem``; see the module docstring."""
+          max_iter: int = 1000, print_level: int = 0, linear_solver: str = "mumps",
+          ipopt_options: dict | None = None) -> Solution:
+    """Transcribe and solve ``problem``; see the module docstring.
+
+    ``ipopt_options``: further IPOPT options by name (e.g. ``{"mu_strategy": "adaptive"}``).
+    """
     t0 = time.perf_counter()
     f, g, L = problem.f, problem.g, problem.L
     nx, nu = f.size1_in(0), f.size1_in(1)
@@ -140,31 +190,50 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
     Tvar = ca.SX.sym("T") if free_T else ca.SX(float(problem.T))
     P = [ca.DM(problem.p_at(si)) if problem.p_at is not None else ca.DM.zeros(0, 1) for si in s]
 
+    if scheme == "radau":
+        _, D, w_radau, e_radau = radau_matrices()
     F = [f(X[:, i], U[:, i], P[i]) for i in range(npts)]
     Lv = [L(X[:, i], U[:, i], P[i]) for i in range(npts)]
-    cons, lbg, ubg = [], [], []
+    # constraints grouped by point: the path constraints of point i, then the defects
+    # collocated there (variables are ordered by point too)
+    gs = None
+    if g is not None and problem.g_scale is not None:
+        gs = ca.DM(1.0 / np.asarray(problem.g_scale, float))
+    per_point = [[] for _ in range(npts)]
+    collocated = np.ones(npts, bool)
+    if scheme == "radau":
+        collocated[0] = False
+    if g is not None:
+        for i in np.flatnonzero(collocated):
+            gi = g(X[:, i], U[:, i], P[i])
+            per_point[i].append(gi if gs is None else gi * gs)
     cost = 0
     mesh = np.asarray(problem.mesh, float)
     for k in range(len(mesh) - 1):
         h = Tvar * (mesh[k + 1] - mesh[k])
         if scheme == "trapezoidal":
             a, b = k, k + 1
-            cons.append((X[:, b] - X[:, a] - h / 2 * (F[a] + F[b])) * inv_xs)
+            per_point[a].append((X[:, b] - X[:, a] - h / 2 * (F[a] + F[b])) * inv_xs)
             cost += h / 2 * (Lv[a] + Lv[b])
+        elif scheme == "radau":
+            a = k * RADAU_DEGREE
+            for j in range(RADAU_DEGREE):
+                c = a + 1 + j
+                dx = sum(D[j, r] * X[:, a + r] for r in range(RADAU_DEGREE + 1))
+                per_point[c].append((dx - h * F[c]) * inv_xs)
+                cost += h * w_radau[j] * Lv[c]
         else:
             a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
-            cons.append((X[:, m] - (X[:, a] + X[:, b]) / 2 - h / 8 * (F[a] - F[b])) * inv_xs)
-            cons.append((X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[m] + F[b])) * inv_xs)
+            per_point[a].append((X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[m] + F[b])) * inv_xs)
+            per_point[m].append((X[:, m] - (X[:, a] + X[:, b]) / 2 - h / 8 * (F[a] - F[b]))
+                                * inv_xs)
             cost += h / 6 * (Lv[a] + 4 * Lv[m] + Lv[b])
-        lbg += [0.0] * (nx * (1 if scheme == "trapezoidal" else 2))
-        ubg += [0.0] * (nx * (1 if scheme == "trapezoidal" else 2))
-    if g is not None:
-        gs = None if problem.g_scale is None else ca.DM(1.0 / np.asarray(problem.g_scale, float))
-        for i in range(npts):
-            gi = g(X[:, i], U[:, i], P[i])
-            cons.append(gi if gs is None else gi * gs)
-            lbg += [0.0] * gi.numel()
-            ubg += [0.0] * gi.numel()
+    if scheme == "radau":  # the first node's control: extrapolated from its interval's
+        u_first = sum(e_radau[j] * Us[:, 1 + j] for j in range(RADAU_DEGREE))
+        per_point[0].append(Us[:, 0] - u_first)
+    cons = [c for group in per_point for c in group]
+    n_cons = sum(c.numel() for c in cons)
+    lbg = ubg = np.zeros(n_cons)
 
     def bounds(b, n):
         lo, hi = (np.broadcast_to(np.asarray(v, float), (npts, n)).copy() for v in b)
@@ -179,11 +248,11 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
             xlo[idx, mask] = xhi[idx, mask] = fixed[mask]
     x0 = np.array([problem.x_guess(si) for si in s], float).reshape(npts, nx)
     u0 = np.array([problem.u_guess(si) for si in s], float).reshape(npts, nu)
-    w = [ca.vec(Xs), ca.vec(Us)]
-    # vec() is column-major: point by point; bounds and guess in scaled units
-    lbw = [(xlo / xs).ravel(), (ulo / us).ravel()]
-    ubw = [(xhi / xs).ravel(), (uhi / us).ravel()]
-    w0 = [(np.clip(x0, xlo, xhi) / xs).ravel(), (np.clip(u0, ulo, uhi) / us).ravel()]
+    # variables point by point (vec() is column-major): x_i, u_i; bounds and guess scaled
+    w = [ca.vec(ca.vertcat(Xs, Us))]
+    lbw = [np.hstack([xlo / xs, ulo / us]).ravel()]
+    ubw = [np.hstack([xhi / xs, uhi / us]).ravel()]
+    w0 = [np.hstack([np.clip(x0, xlo, xhi) / xs, np.clip(u0, ulo, uhi) / us]).ravel()]
     if free_T:
         T_min, T_max, T_guess = problem.T
         w.append(Tvar)
@@ -194,27 +263,33 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
     opts = {"ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.print_level": print_level,
             "ipopt.linear_solver": linear_solver, "print_time": False,
             "ipopt.sb": "yes"}
+    if linear_solver == "mumps":
+        # METIS ordering: on the MTG tracking KKT (7500 rows) 58 instead of 88 ms per
+        # iteration against MUMPS' automatic choice (measured, full gait cycle)
+        opts["ipopt.mumps_pivot_order"] = 5
+    opts.update({f"ipopt.{k}": v for k, v in (ipopt_options or {}).items()})
     solver = ca.nlpsol("ocp", "ipopt", nlp, opts)
     setup = time.perf_counter() - t0
     t1 = time.perf_counter()
     sol = solver(x0=np.concatenate([np.ravel(v) for v in w0]),
                  lbx=np.concatenate([np.ravel(v) for v in lbw]),
                  ubx=np.concatenate([np.ravel(v) for v in ubw]),
-                 lbg=np.array(lbg), ubg=np.array(ubg))
+                 lbg=lbg, ubg=ubg)
     solve_s = time.perf_counter() - t1
     stats = solver.stats()
     wopt = np.asarray(sol["x"]).ravel()
-    x_sol = wopt[:nx * npts].reshape(npts, nx) * xs
-    u_sol = wopt[nx * npts:nx * npts + nu * npts].reshape(npts, nu) * us
+    xu = wopt[:(nx + nu) * npts].reshape(npts, nx + nu)
+    x_sol, u_sol = xu[:, :nx] * xs, xu[:, nx:] * us
     T = float(wopt[-1]) if free_T else float(problem.T)
     status = stats.get("return_status", "unknown")
     out = Solution(success=bool(stats.get("success", False)), status=status,
                    iterations=int(stats.get("iter_count", -1)), setup_s=setup, solve_s=solve_s,
-                   cost=float(sol["f"]), t=s * T, node=node, x=x_sol, u=u_sol, T=T)
+                   cost=float(sol["f"]), t=s * T, node=node, x=x_sol, u=u_sol, T=T,
+                   collocated=collocated)
     for name, fun in problem.outputs.items():
         out.extra[name] = np.array([np.asarray(fun(x_sol[i], u_sol[i], P[i])).ravel()
                                     for i in range(npts)])
-    if g is not None:
+    if g is not None:  # at the points where the path constraints are imposed
         out.extra["path_residual"] = np.array([np.asarray(g(x_sol[i], u_sol[i], P[i])).ravel()
-                                               for i in range(npts)])
+                                               for i in np.flatnonzero(collocated)])
     return out

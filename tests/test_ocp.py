@@ -174,7 +174,7 @@ def test_mtg_tracking_with_reserve_actuators(short_window):
     assert sol.success, sol.status
     nq = model.nv
     assert sol.u.shape[1] == nq + 14 + 7
-    reserve = sol.u[sol.node][:, -7:]
+    reserve = sol.u[:, -7:]
     # tau = MTG joint torques + reserve, joint by joint (HAT2D order -> model order)
     from mtg_envs.mtg import HAT2D
 

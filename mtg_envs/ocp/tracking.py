@@ -63,20 +63,24 @@ PELVIS = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
 
 @dataclass
 class TrackingResult:
-    """A tracking solve and its errors against the experiment (thesis eq. 9, at nodes)."""
+    """A tracking solve and its errors against the experiment (thesis eq. 9).
+
+    Arrays and errors are over all the solution's points (the mesh nodes, and for
+    Hermite-Simpson and Radau the points between them), the experiment interpolated there.
+    """
 
     model: str
     solution: object
     q_rmse_deg: dict
     tau_rmse: dict
-    q: np.ndarray        # (nodes, nq) model order
-    tau: np.ndarray      # (nodes, 7) joint torques in model joint order
+    q: np.ndarray        # (points, nq) model order
+    tau: np.ndarray      # (points, 7) joint torques in model joint order
     q_exp: np.ndarray
     tau_exp: np.ndarray
     time: np.ndarray
     coordinate_names: tuple = ()  # model order: the columns of q
     joint_names: tuple = ()       # the columns of tau
-    mtg_torques: np.ndarray | None = None  # (nodes, 14) flexor/extensor per HAT2D joint
+    mtg_torques: np.ndarray | None = None  # (points, 14) flexor/extensor per HAT2D joint
     activations: np.ndarray | None = None
 
     @property
@@ -310,11 +314,10 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     if kind == "MTG" and warm_start:
         _warm_start_from_td(problem, data, model, cycle, opts, scheme, mesh_intervals)
     sol = solve(problem, scheme=scheme, **solver_kwargs)
-    nodes = sol.node
-    t = sol.t[nodes]
+    t = sol.t  # every point of the solution
     nq = model.nv
-    q = sol.x[nodes, :nq]
-    tau = sol.extra["tau"][nodes]
+    q = sol.x[:, :nq]
+    tau = sol.extra["tau"]
     q_exp = np.array([data.interp(data.q, s) for s in t / data.T])
     tau_exp = np.array([data.interp(data.tau, s) for s in t / data.T])
     q_err = np.degrees(rmse(q, q_exp))
@@ -325,8 +328,8 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
                          tau=tau, q_exp=q_exp, tau_exp=tau_exp, time=t,
                          coordinate_names=tuple(data.names), joint_names=tuple(data.joints))
     if kind == "MTG":
-        res.mtg_torques = sol.extra["mtg"][nodes]
-        res.activations = sol.x[nodes, 2 * nq:]
+        res.mtg_torques = sol.extra["mtg"]
+        res.activations = sol.x[:, 2 * nq:]
     return res
 
 

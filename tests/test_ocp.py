@@ -173,7 +173,7 @@ def test_mtg_tracking_with_reserve_actuators(short_window):
     sol = res.solution
     assert sol.success, sol.status
     nq = model.nv
-    assert sol.u.shape[1] == nq + 14 + 7
+    assert sol.u.shape[1] == nq + 7 + 14 + 7  # qddot, tau, adot, reserves
     reserve = sol.u[:, -7:]
     # tau = MTG joint torques + reserve, joint by joint (HAT2D order -> model order)
     from mtg_envs.mtg import HAT2D

@@ -11,9 +11,12 @@ Inverse-dynamics formulation, as in the thesis:
   (trapezoidal, 73 intervals): 0.31 deg / 2.22 N m as read here, 0.87 deg / 2.85 N m
   with the qddot term (the thesis: 0.59 / 3.29), which trades coordinates for smooth
   accelerations.
-* MTG-driven (Table 5): states ``q, qdot, a`` (14 activations); controls ``qddot, adot``;
-  path constraints: pelvis residuals ``= 0`` and ``ID(...) = tau_MF + tau_ME`` per joint
-  (plus joint damping ``-beta qdot`` when switched on); cost
+* MTG-driven (Table 5): states ``q, qdot, a`` (14 activations); controls
+  ``qddot, tau, adot``; path constraints: pelvis residuals ``= 0``, ``tau = ID(...)`` and
+  ``tau = tau_MF + tau_ME`` per joint (plus joint damping ``-beta qdot`` when switched
+  on). Keeping ``tau`` a control, as Table 5 lists it, rather than substituting the MTG
+  torques into the ID constraint, took IPOPT 147 instead of 249 iterations to the same
+  optimum (full cycle, cost B). Cost
   ``w1 sum (q - q_exp)^2 + w2 sum (tau - tau_exp)^2 + w3 sum adot^2 + w4 sum qddot^2``
   with the weights of Table 6 (cost functions A-D).
 
@@ -172,21 +175,23 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
     pelvis = [i for i in range(nq) if i not in data.joint_dofs]
     # coordinate errors in the thesis' units: degrees, over q0..q7 (Table 2)
     dq = (q - q_exp) * ca.DM(data.q_scale)
+    tau = ca.SX.sym("tau", nj)  # joint torques, a control of both models (Tables 4, 5)
+    dtau = tau - tau_exp
+    # f_residual = 0 and tau = tau_IDA
+    g_id = ca.vertcat(tau_id[pelvis], tau_id[data.joint_dofs.tolist()] - tau)
+    outputs = {}
     if kind == "TD":
-        tau = ca.SX.sym("tau", nj)
         x, u = ca.vertcat(q, v), ca.vertcat(qdd, tau)
         xdot = ca.vertcat(v, qdd)
-        g = ca.vertcat(tau_id[pelvis], tau_id[data.joint_dofs.tolist()] - tau)
-        dtau = tau - tau_exp
+        g = g_id
         w_q, w_tau, w_qdd = weights or TD_WEIGHTS
         L = w_q * ca.sumsqr(dq) + w_tau * ca.sumsqr(dtau) + w_qdd * ca.sumsqr(qdd)
-        outputs = {"tau": ca.Function("tau", [x, u, p], [tau])}
     elif kind == "MTG":
         w1, w2, w3, w4 = weights or COST_FUNCTIONS["B"]
         na = 2 * len(HAT2D.joints)
         a, adot = ca.SX.sym("a", na), ca.SX.sym("adot", na)
         reserve = ca.SX.sym("reserve", nj if reserve_weight is not None else 0)
-        x, u = ca.vertcat(q, v, a), ca.vertcat(qdd, adot, reserve)
+        x, u = ca.vertcat(q, v, a), ca.vertcat(qdd, tau, adot, reserve)
         xdot = ca.vertcat(v, qdd, adot)
         # HAT2D joint order -> model dofs
         tau_hat, tau_mtg = joint_torques(q[data.hat_dofs, 0], v[data.hat_dofs, 0], a,
@@ -196,15 +201,14 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
             tau_model[c] = tau_hat[k]
         if reserve_weight is not None:
             tau_model = tau_model + reserve
-        g = ca.vertcat(tau_id[pelvis], tau_id[data.joint_dofs.tolist()] - tau_model)
-        dtau = tau_model - tau_exp
+        g = ca.vertcat(g_id, tau - tau_model)  # and tau = tau_MF + tau_ME
         L = w1 * ca.sumsqr(dq) + w2 * ca.sumsqr(dtau) + w3 * ca.sumsqr(adot) + w4 * ca.sumsqr(qdd)
         if reserve_weight is not None:
             L = L + reserve_weight * ca.sumsqr(reserve)
-        outputs = {"tau": ca.Function("tau", [x, u, p], [tau_model]),
-                   "mtg": ca.Function("mtg", [x, u, p], [tau_mtg])}
+        outputs["mtg"] = ca.Function("mtg", [x, u, p], [tau_mtg])
     else:
         raise ValueError(f"kind must be 'TD' or 'MTG', got {kind!r}")
+    outputs["tau"] = ca.Function("tau", [x, u, p], [tau])
     f = ca.Function("f", [x, u, p], [xdot])
     gf = ca.Function("g", [x, u, p], [g])
     Lf = ca.Function("L", [x, u, p], [L])
@@ -215,11 +219,8 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
     v_tol = np.where(is_tr, 1.0, 3.0)
     xlo = [data.q.min(0) - q_tol, data.qdot.min(0) - v_tol]
     xhi = [data.q.max(0) + q_tol, data.qdot.max(0) + v_tol]
-    ulo, uhi = [np.full(nq, -200.0)], [np.full(nq, 200.0)]
-    if kind == "TD":
-        ulo.append(np.full(nj, -500.0))
-        uhi.append(np.full(nj, 500.0))
-    else:
+    ulo, uhi = [np.full(nq, -200.0), np.full(nj, -500.0)], [np.full(nq, 200.0), np.full(nj, 500.0)]
+    if kind == "MTG":
         xlo.append(np.zeros(na))
         xhi.append(np.ones(na))
         ulo.append(np.full(na, -50.0))
@@ -236,21 +237,20 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         return np.concatenate(parts)
 
     def u_guess(s):
-        parts = [data.interp(data.qddot, s)]
-        parts.append(data.interp(data.tau, s) if kind == "TD" else np.zeros(na))
-        if kind == "MTG" and reserve_weight is not None:
-            parts.append(np.zeros(nj))
+        parts = [data.interp(data.qddot, s), data.interp(data.tau, s)]
+        if kind == "MTG":
+            parts.append(np.zeros(na + (nj if reserve_weight is not None else 0)))
         return np.concatenate(parts)
 
     n_int = mesh_intervals or (len(data.t) - 1)
     mesh = np.linspace(0.0, 1.0, n_int + 1)
     # typical magnitudes (IPOPT sees scaled variables): coordinates 1, velocities 5,
-    # activations 1, accelerations 50, activation rates 10, torques 100; path
-    # constraints (N, N m) 100. Measured on the full cycle, MTG cost B: 311 instead of
-    # 378 iterations, the same optimum within 0.1 deg / 0.1 N m.
+    # activations 1, accelerations 50, torques 100, activation rates 10; path
+    # constraints (N, N m) 100. Measured on the full cycle, MTG cost B (before tau was
+    # a control): 311 instead of 378 iterations, the same optimum within 0.1 deg / 0.1 N m.
     n_x, n_u = f.size1_in(0), f.size1_in(1)
     x_scale = np.r_[np.ones(nq), np.full(nq, 5.0), np.ones(n_x - 2 * nq)]
-    u_scale = np.r_[np.full(nq, 50.0), np.full(n_u - nq, 100.0 if kind == "TD" else 10.0)]
+    u_scale = np.r_[np.full(nq, 50.0), np.full(nj, 100.0), np.full(n_u - nq - nj, 10.0)]
     if kind == "MTG" and reserve_weight is not None:
         u_scale[-nj:] = 100.0
     return Problem(f=f, g=gf, L=Lf, mesh=mesh, p_at=data.p_at,
@@ -284,15 +284,15 @@ def _warm_start_from_td(problem, data, model, cycle, options, scheme, mesh_inter
         return  # keep the data guess
     nq = model.nv
     s_pts = td.t / data.T
-    acts = _activation_guess(data, options, td.x[:, :nq], td.x[:, nq:2 * nq], td.u[:, nq:])
+    acts = _activation_guess(data, options, td.x[:, :nq], td.x[:, nq:2 * nq],
+                             td.u[:, nq:])  # TD controls: qddot, tau
 
     def at(arr, s):
         return np.array([np.interp(s, s_pts, arr[:, i]) for i in range(arr.shape[1])])
 
     problem.x_guess = lambda s: np.concatenate([at(td.x, s), at(acts, s)])
-    n_extra = problem.u_bounds[0].size - nq - acts.shape[1]  # reserve torques, if any
-    problem.u_guess = lambda s: np.concatenate([at(td.u[:, :nq], s),
-                                                np.zeros(acts.shape[1] + n_extra)])
+    n_rest = problem.u_bounds[0].size - td.u.shape[1]  # activation rates, reserves
+    problem.u_guess = lambda s: np.concatenate([at(td.u, s), np.zeros(n_rest)])
 
 
 def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping=False,

@@ -264,7 +264,7 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
             "ipopt.linear_solver": linear_solver, "print_time": False,
             "ipopt.sb": "yes"}
     if linear_solver == "mumps":
-        # METIS ordering: on the MTG tracking KKT (7500 rows) 58 instead of 88 ms per
+        # METIS ordering: on the MTG tracking KKT (7500 rows, tau substituted) 58, not 88 ms per
         # iteration against MUMPS' automatic choice (measured, full gait cycle)
         opts["ipopt.mumps_pivot_order"] = 5
     opts.update({f"ipopt.{k}": v for k, v in (ipopt_options or {}).items()})

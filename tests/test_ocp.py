@@ -78,6 +78,37 @@ def short_window(subject01):
     return subject01_trial().gait_cycle("calcn_r", fraction=0.25)
 
 
+def _apply_experimental_grf(model, data, window, t):
+    """The window's GRF at time ``t`` (from the window start) as MuJoCo body wrenches."""
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    data.xfrc_applied[:] = 0.0
+    tt = window.time[0] + t
+    for body, load in window.loads.items():
+        k = model.body(body).id
+        F, P, T = (R_WORLD @ np.array([np.interp(tt, window.time, arr[:, c]) for c in range(3)])
+                   for arr in (load.force, load.point, load.torque))
+        data.xfrc_applied[k, :3] = F
+        data.xfrc_applied[k, 3:] = T + np.cross(P - data.xipos[k], F)
+
+
+def _simulator_error(model, sol, window, set_torques):
+    """Largest relative mismatch between MuJoCo's forward-dynamics accelerations (contacts
+    and limits off, the window's GRF applied) and the OCP's qddot at its points."""
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    data = mujoco.MjData(model)
+    nq = model.nv
+    worst = 0.0
+    for i in np.flatnonzero(sol.collocated):
+        data.qpos[:], data.qvel[:] = sol.x[i, :nq], sol.x[i, nq:2 * nq]
+        qdd = sol.u[i, :nq]
+        set_torques(data, i)
+        _apply_experimental_grf(model, data, window, sol.t[i])
+        mujoco.mj_forward(model, data)
+        worst = max(worst, np.abs(data.qacc - qdd).max() / max(1.0, np.abs(qdd).max()))
+    return worst
+
+
 def test_td_tracking_converges_and_is_consistent_with_the_simulator(short_window):
     """The OCP's torques and GRF applied to hat2d.xml reproduce its accelerations."""
     model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
@@ -86,35 +117,45 @@ def test_td_tracking_converges_and_is_consistent_with_the_simulator(short_window
     assert sol.success, sol.status
     assert np.abs(sol.extra["path_residual"]).max() < 1e-6
     assert res.mean_q_rmse_deg < 3.0 and res.mean_tau_rmse < 10.0
-    # forward dynamics in MuJoCo, contacts and limits off, GRF through xfrc_applied
-    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
-    data = mujoco.MjData(model)
     nq = model.nv
-    t0 = short_window.time[0]
     joint_dofs = [i for i in range(nq) if model.joint(i).name not in
                   ("pelvis_tx", "pelvis_ty", "pelvis_tilt")]
-    worst = 0.0
-    for i in np.flatnonzero(sol.node):
-        q, v = sol.x[i, :nq], sol.x[i, nq:2 * nq]
-        qdd, tau = sol.u[i, :nq], sol.u[i, nq:]
-        data.qpos[:], data.qvel[:] = q, v
+
+    def set_torques(data, i):
         data.qfrc_applied[:] = 0.0
-        data.qfrc_applied[joint_dofs] = tau
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        data.xfrc_applied[:] = 0.0
-        for body, load in short_window.loads.items():
-            k = model.body(body).id
-            tt = t0 + sol.t[i]
-            F = np.array([np.interp(tt, short_window.time, load.force[:, c]) for c in range(3)])
-            P = np.array([np.interp(tt, short_window.time, load.point[:, c]) for c in range(3)])
-            T = np.array([np.interp(tt, short_window.time, load.torque[:, c]) for c in range(3)])
-            F, P, T = R_WORLD @ F, R_WORLD @ P, R_WORLD @ T
-            data.xfrc_applied[k, :3] = F
-            data.xfrc_applied[k, 3:] = T + np.cross(P - data.xipos[k], F)
-        mujoco.mj_forward(model, data)
-        worst = max(worst, np.abs(data.qacc - qdd).max() / max(1.0, np.abs(qdd).max()))
-    assert worst < 1e-6
+        data.qfrc_applied[joint_dofs] = sol.u[i, nq:]
+
+    assert _simulator_error(model, sol, short_window, set_torques) < 1e-6
+
+
+def test_mtg_tracking_is_consistent_with_the_simulators_mtgs(short_window):
+    """The OCP's states and activations, fed to hat2d_mtg.xml's MTG actuation (the
+    simulator's evaluator of the same equations), give the OCP's MTG torques, and with
+    the GRF reproduce its accelerations: the optimiser's MTGs are the simulator's."""
+    from mtg_envs.actuation import MTGActuation
+    from mtg_envs.mtg import HAT2D, MTGOptions
+
+    ocp_model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    res = track(short_window, ocp_model, "MTG", cost="B", scheme="trapezoidal", max_iter=3000)
+    sol = res.solution
+    assert sol.success, sol.status
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d_mtg.xml"))
+    assert model.nv == ocp_model.nv
+    act = MTGActuation(model, HAT2D, MTGOptions(smooth_fv=True), backend="numpy")
+    nq = model.nv
+    worst_torque = 0.0
+
+    def set_torques(data, i):
+        nonlocal worst_torque
+        act.bind(data)
+        data.qfrc_applied[:] = 0.0
+        data.ctrl[:] = 0.0
+        act.set_excitation(sol.x[i, 2 * nq:])
+        tau = act.apply().copy()
+        worst_torque = max(worst_torque, np.abs(tau - res.mtg_torques[i]).max())
+
+    assert _simulator_error(model, sol, short_window, set_torques) < 1e-6
+    assert worst_torque < 1e-9
 
 
 def test_radau_tracking_converges_and_extrapolates_the_first_control(short_window):

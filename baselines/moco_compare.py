@@ -60,15 +60,19 @@ def solve_moco(t0, t1, intervals, tol):
 def _moco_child(out, t0, t1, intervals, tol):
     import opensim as osim
 
-    processor = osim.ModelProcessor(data_path("subject01.osim"))
-    processor.append(osim.ModOpAddExternalLoads(os.path.abspath(
-        data_path("subject01_walk_grf.xml"))))
+    osim_file, grf_xml, ik_mot = (os.path.abspath(data_path(name)) for name in (
+        "subject01.osim", "subject01_walk_grf.xml", "subject01_walk_IK.mot"))
+    # Moco writes its tracked-states table to the working directory: keep it in the
+    # temporary folder (it is derived from the data and must not land in a checkout)
+    os.chdir(os.path.dirname(os.path.abspath(out)))
+    processor = osim.ModelProcessor(osim_file)
+    processor.append(osim.ModOpAddExternalLoads(grf_xml))
     processor.append(osim.ModOpRemoveMuscles())
     processor.append(osim.ModOpAddReserves(250.0))
     tracker = osim.MocoTrack()
     tracker.setName("td_tracking")
     tracker.setModel(processor)
-    table = osim.TableProcessor(data_path("subject01_walk_IK.mot"))
+    table = osim.TableProcessor(ik_mot)
     table.append(osim.TabOpLowPassFilter(6))
     table.append(osim.TabOpConvertDegreesToRadians())
     table.append(osim.TabOpUseAbsoluteStateNames())

@@ -44,6 +44,38 @@ def test_pendulum_converges_and_meets_its_constraints(kind):
     assert q.max() > 0.1
 
 
+def test_pendulum_mtg_optimum_survives_forward_simulation():
+    """The MTG optimum's activations and reserve torque, integrated forwards with an
+    adaptive ODE solver from the initial state, reach the final state and give its cost."""
+    from scipy.integrate import solve_ivp
+
+    from mtg_envs.mtg import PENDULUM, MTGOptions, joint_torques
+
+    sol = predict("MTG", "I", intervals=50)
+    assert sol.success, sol.status
+    t, res, a = sol.t, sol.u[:, 1], sol.u[:, 2:4]
+    P = PENDULUM.arrays()
+
+    def torque(tt, q, v):
+        ai = np.array([np.interp(tt, t, a[:, k]) for k in range(2)])
+        tau_mtg, _ = joint_torques(np.array([q]), np.array([v]), ai, P, MTGOptions(smooth_fv=True))
+        return float(np.ravel(tau_mtg)[0]) + np.interp(tt, t, res)
+
+    def rhs(tt, y):  # m l^2 qddot = tau - m g l sin q, with m = 1 kg, l = 0.5 m
+        return [y[1], (torque(tt, *y) - 9.81 * 0.5 * math.sin(y[0])) / 0.25]
+
+    sim = solve_ivp(rhs, (0.0, sol.T), [math.radians(-70), 0.0], rtol=1e-9, atol=1e-9,
+                    dense_output=True)
+    assert sim.y[0, -1] == pytest.approx(math.radians(-20), abs=5e-3)
+    assert sim.y[1, -1] == pytest.approx(0.0, abs=5e-3)
+    tt = np.linspace(0.0, sol.T, 4001)
+    q, v = sim.sol(tt)
+    tau = np.array([torque(*z) for z in zip(tt, q, v)])
+    cost = np.trapezoid(0.1 * tau ** 2 + sum(np.interp(tt, t, a[:, k]) ** 2 for k in range(2))
+                        + np.interp(tt, t, res) ** 2, tt)
+    assert cost == pytest.approx(sol.cost, rel=0.02)
+
+
 def test_radau_matrices_are_exact_for_polynomials():
     tau, D, w, e = radau_matrices()
     pts = np.r_[0.0, tau]

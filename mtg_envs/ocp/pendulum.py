@@ -28,9 +28,11 @@ T_MIN, T_MAX = 0.2, 4.0
 
 
 #: Initial guesses (final time s, detour amplitude rad): the problem has local optima
-#: (a direct move, or a swing through the other side, as the thesis' Figure 17 shows),
-#: so :func:`predict` starts from each and keeps the best converged solution.
-STARTS = ((1.0, 0.0), (1.5, 1.0), (1.5, -1.0), (2.5, 1.0), (2.5, -1.0))
+#: (a direct move, or a swing through the other side, as the thesis' Figure 17 shows,
+#: fast or slow), so :func:`predict` starts from each and keeps the best converged
+#: solution. The 3.5 s starts find MTG simulation I's slow swing (cost 0.057, 2.96 s),
+#: which the shorter ones miss (0.114, 1.49 s); checked by forward simulation.
+STARTS = ((1.0, 0.0), (1.5, 1.0), (1.5, -1.0), (2.5, 1.0), (2.5, -1.0), (3.5, 1.0), (3.5, -1.0))
 
 
 def build(kind: str, q_ini: float, q_fin: float, intervals: int = 50,

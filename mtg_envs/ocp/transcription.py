@@ -167,6 +167,34 @@ def points(mesh, scheme):
     raise ValueError(f"unknown scheme {scheme!r}; choose one of {SCHEMES}")
 
 
+def _collocate(scheme, mesh, T, X, F, Lv, inv_xs, per_point):
+    """Append each interval's (scaled) defects to ``per_point`` at the point where they
+    are collocated; return the cost integrated by the scheme's quadrature."""
+    cost = 0
+    if scheme == "radau":
+        _, D, w, _ = radau_matrices()
+    for k in range(len(mesh) - 1):
+        h = T * (mesh[k + 1] - mesh[k])
+        if scheme == "trapezoidal":
+            a, b = k, k + 1
+            per_point[a].append((X[:, b] - X[:, a] - h / 2 * (F[a] + F[b])) * inv_xs)
+            cost += h / 2 * (Lv[a] + Lv[b])
+        elif scheme == "radau":
+            a = k * RADAU_DEGREE
+            for j in range(RADAU_DEGREE):
+                c = a + 1 + j
+                dx = sum(D[j, r] * X[:, a + r] for r in range(RADAU_DEGREE + 1))
+                per_point[c].append((dx - h * F[c]) * inv_xs)
+                cost += h * w[j] * Lv[c]
+        else:
+            a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
+            per_point[a].append((X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[m] + F[b])) * inv_xs)
+            per_point[m].append((X[:, m] - (X[:, a] + X[:, b]) / 2 - h / 8 * (F[a] - F[b]))
+                                * inv_xs)
+            cost += h / 6 * (Lv[a] + 4 * Lv[m] + Lv[b])
+    return cost
+
+
 def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
           max_iter: int = 1000, print_level: int = 0, linear_solver: str = "mumps",
           ipopt_options: dict | None = None) -> Solution:
@@ -190,47 +218,21 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
     Tvar = ca.SX.sym("T") if free_T else ca.SX(float(problem.T))
     P = [ca.DM(problem.p_at(si)) if problem.p_at is not None else ca.DM.zeros(0, 1) for si in s]
 
-    if scheme == "radau":
-        _, D, w_radau, e_radau = radau_matrices()
     F = [f(X[:, i], U[:, i], P[i]) for i in range(npts)]
     Lv = [L(X[:, i], U[:, i], P[i]) for i in range(npts)]
     # constraints grouped by point: the path constraints of point i, then the defects
     # collocated there (variables are ordered by point too)
-    gs = None
-    if g is not None and problem.g_scale is not None:
-        gs = ca.DM(1.0 / np.asarray(problem.g_scale, float))
-    per_point = [[] for _ in range(npts)]
     collocated = np.ones(npts, bool)
-    if scheme == "radau":
-        collocated[0] = False
+    collocated[0] = scheme != "radau"
+    per_point = [[] for _ in range(npts)]
     if g is not None:
+        gs = 1.0 if problem.g_scale is None else ca.DM(1.0 / np.asarray(problem.g_scale, float))
         for i in np.flatnonzero(collocated):
-            gi = g(X[:, i], U[:, i], P[i])
-            per_point[i].append(gi if gs is None else gi * gs)
-    cost = 0
-    mesh = np.asarray(problem.mesh, float)
-    for k in range(len(mesh) - 1):
-        h = Tvar * (mesh[k + 1] - mesh[k])
-        if scheme == "trapezoidal":
-            a, b = k, k + 1
-            per_point[a].append((X[:, b] - X[:, a] - h / 2 * (F[a] + F[b])) * inv_xs)
-            cost += h / 2 * (Lv[a] + Lv[b])
-        elif scheme == "radau":
-            a = k * RADAU_DEGREE
-            for j in range(RADAU_DEGREE):
-                c = a + 1 + j
-                dx = sum(D[j, r] * X[:, a + r] for r in range(RADAU_DEGREE + 1))
-                per_point[c].append((dx - h * F[c]) * inv_xs)
-                cost += h * w_radau[j] * Lv[c]
-        else:
-            a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
-            per_point[a].append((X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[m] + F[b])) * inv_xs)
-            per_point[m].append((X[:, m] - (X[:, a] + X[:, b]) / 2 - h / 8 * (F[a] - F[b]))
-                                * inv_xs)
-            cost += h / 6 * (Lv[a] + 4 * Lv[m] + Lv[b])
+            per_point[i].append(g(X[:, i], U[:, i], P[i]) * gs)
+    cost = _collocate(scheme, np.asarray(problem.mesh, float), Tvar, X, F, Lv, inv_xs, per_point)
     if scheme == "radau":  # the first node's control: extrapolated from its interval's
-        u_first = sum(e_radau[j] * Us[:, 1 + j] for j in range(RADAU_DEGREE))
-        per_point[0].append(Us[:, 0] - u_first)
+        e = radau_matrices()[3]
+        per_point[0].append(Us[:, 0] - sum(e[j] * Us[:, 1 + j] for j in range(RADAU_DEGREE)))
     cons = [c for group in per_point for c in group]
     n_cons = sum(c.numel() for c in cons)
     lbg = ubg = np.zeros(n_cons)

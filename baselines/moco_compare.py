@@ -152,12 +152,12 @@ def main():
     # weight (Table 4 has 0.1), the largest of a decade sweep that tracks the
     # coordinates at least as closely as Moco does
     moco_q_mean = float(np.mean(list(moco_q.values())))
-    matched = None
     for w_tau in (0.1, 0.01, 0.001, 1e-4, 1e-5):
         matched = track(cycle, model, "TD", scheme="trapezoidal", weights=(1.0, w_tau, 0.0))
         if matched.mean_q_rmse_deg <= moco_q_mean:
             break
-    print(f"ours at Moco's coordinate accuracy: torque weight {w_tau:g}, "
+    reached = "" if matched.mean_q_rmse_deg <= moco_q_mean else " (not reached: smallest weight)"
+    print(f"ours at Moco's coordinate accuracy{reached}: torque weight {w_tau:g}, "
           f"{matched.solution.iterations} iterations, solve {matched.solution.solve_s:.3f} s")
     ratio = moco["solve_s"] / s.solve_s
     print(f"\nsolve time: Moco {moco['solve_s']:.2f} s / ours {s.solve_s:.3f} s = {ratio:.0f}x "

@@ -79,8 +79,7 @@ def run_reproduction(out_dir="out/reproduce", quick=False, fraction=None,
     n_tracking = len(costs) + (0 if quick else 1) + 1
     prog = _Progress(2 * len(sims) + n_tracking)
     results = {"settings": {"quick": quick, "fraction_of_gait_cycle": fraction,
-                            "scheme": scheme, "tracking_mesh_intervals": None},
-               "pendulum": {}, "tracking": {}}
+                            "scheme": scheme}, "pendulum": {}, "tracking": {}}
 
     # 1. pendulum
     pend = {}

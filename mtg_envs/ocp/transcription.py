@@ -115,7 +115,7 @@ class Problem:
         L: CasADi Function ``(x, u, p) -> running cost`` (scalar).
         mesh: fractions of the horizon at the nodes, in [0, 1], increasing (``N + 1``).
         p_at: callable ``s -> p`` (``s`` the fraction of the horizon) giving the data at
-            any point (nodes and midpoints); or None if ``np == 0``.
+            any point of the scheme; or None if ``np == 0``.
         x_bounds, u_bounds: ``(lower, upper)`` arrays, broadcastable to the points.
         x_guess, u_guess: callables ``s -> value``.
         T: final time (s) if fixed, or ``(T_min, T_max, T_guess)`` if free.

@@ -26,6 +26,7 @@ queue_a() {  # the headline pair (warm start from the OCP against scratch), then
   run gait-td-assist-warm-ppo 0
   run gait-mtg-warm-ppo 0
   run gait-mtg-assist-warm-ppo 0
+  run gait-mtg-fitted-warm-ppo 0  # needs out/fit_mtg/tables/ (mtg-envs fit-mtg)
   run gait-td-warm-ppo 2; run gait-td-ppo 2
 }
 

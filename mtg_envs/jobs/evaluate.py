@@ -212,6 +212,13 @@ def _print_group(name, results, agg):
 
         print(f"  episodes reaching the time limit: {fmt(agg['full_fraction'])}; gait cycles "
               f"walked {fmt(agg['cycles'])}")
+        ends = defaultdict(int)
+        for r in results:
+            for k, v in r["summary"].get("terminations", {}).items():
+                ends[k] += v
+        if ends:
+            print("  episodes ended early by: " + ", ".join(f"{k} ({v})" for k, v in
+                                                         sorted(ends.items())))
         print(f"  mean joint RMSE: {fmt(agg['mean_joint_rmse_deg'], ' deg')}, torque RMSE "
               f"{fmt(agg['mean_joint_torque_rmse'], ' N m')}; OCP TD "
               f"{agg['ocp']['TD']['mean_q_rmse_deg']:.2f} deg / "

@@ -87,6 +87,7 @@ def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_lis
         rec["terminated"], rec["truncated"] = bool(terminated), bool(truncated)
         if gait:
             rec["full"] = bool(truncated and not terminated)  # the env's own time limit
+            rec["termination"] = info.get("termination") if terminated else None
             rec["cycles"] = rec["length"] / base.steps_per_cycle
             for key in ("tracking_rmse_deg", "tracking_rmse_m", "torque_rmse"):
                 if key in info:
@@ -128,6 +129,8 @@ def summarise(records: list[dict]) -> dict:
     if records and "full" in records[0]:
         out["full_fraction"] = float(np.mean([r["full"] for r in records]))
         out["cycles"] = _mean_std([r["cycles"] for r in records])
+        ended = [str(r.get("termination")) for r in records if r.get("termination")]
+        out["terminations"] = {k: ended.count(k) for k in sorted(set(ended))}
         for key in ("tracking_rmse_deg", "tracking_rmse_m", "torque_rmse"):
             rows = [r[key] for r in records if key in r]
             if rows:

@@ -135,6 +135,10 @@ def test_gait_training_smoke(tmp_path, subject01, name):
     run, result = _train_evaluate_twice(cfg, tmp_path)
     s = result["summary"]
     assert 0.0 <= s["full_fraction"] <= 1.0 and s["cycles"]["mean"] > 0
+    # every episode that did not reach the time limit says why it ended
+    assert sum(s["terminations"].values()) == round(s["episodes"] * (1 - s["full_fraction"]))
+    assert set(s["terminations"]) <= {"non-finite state", "pelvis height", "pelvis tilt",
+                                      "pelvis position", "pose"}
     assert result["ocp"]["TD"]["mean_q_rmse_deg"] == pytest.approx(0.31, abs=0.02)
     assert set(s["tracking_rmse_deg"]) >= {"knee_angle_r", "lumbar_extension"}
 

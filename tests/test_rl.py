@@ -141,6 +141,15 @@ def test_gait_training_smoke(tmp_path, subject01, name):
                                       "pelvis position", "pose"}
     assert result["ocp"]["TD"]["mean_q_rmse_deg"] == pytest.approx(0.31, abs=0.02)
     assert set(s["tracking_rmse_deg"]) >= {"knee_angle_r", "lumbar_extension"}
+    # the README row: beside the agent, the OCP of the run's own model and MTG table
+    from mtg_envs.jobs.evaluate import run_evaluation
+
+    run_evaluation([run], episodes=1, out_dir=str(tmp_path / "evaluation"), figures=False)
+    row = (tmp_path / "evaluation" / "results.md").read_text().splitlines()[-1]
+    ocp = result["ocp"][result["model"]]
+    assert row.startswith(f"| {name} |")
+    assert f"| {ocp['mean_q_rmse_deg']:.2f} / {ocp['mean_tau_rmse']:.2f}" in row
+    assert ("(hat2d) |" in row) == (result["model"] == "MTG")
 
 
 def test_feedforward_residual_starts_from_the_ocp(subject01):

@@ -69,17 +69,29 @@ def _pendulum_ocp(kind, task):
     return _OCP_CACHE[key]
 
 
+def _ocp_table(env):
+    """The MTG table of the OCP beside a gait run: an MTG env's own (a fitted table is not
+    Table 3), Table 3 beside a TD env."""
+    from ..mtg import HAT2D
+
+    base = env.unwrapped
+    return base.actuation.mtgs if base.n_mtg else HAT2D
+
+
 def _gait_ocp(env, kind):
     import mujoco
 
     from ..assets_path import asset_path
     from ..ocp import track
 
-    key = ("gait", kind, env.unwrapped.cycle.time[0], env.unwrapped.cycle.time[-1])
+    base = env.unwrapped
+    kwargs = {"mtg_params": _ocp_table(env)} if kind == "MTG" else {}
+    key = ("gait", kind, kwargs["mtg_params"].name if kwargs else None, base.cycle.time[0],
+           base.cycle.time[-1])
     if key not in _OCP_CACHE:
         model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
-        _OCP_CACHE[key] = track(env.unwrapped.cycle, model, kind, cost="B",
-                                scheme="trapezoidal")
+        _OCP_CACHE[key] = track(base.cycle, model, kind, cost="B", scheme="trapezoidal",
+                                **kwargs)
     return _OCP_CACHE[key]
 
 
@@ -132,7 +144,8 @@ def evaluate_run(run_dir, episodes=None, seed=EVAL_SEED):
             result["ocp"][k] = {"mean_q_rmse_deg": res.mean_q_rmse_deg,
                                 "mean_tau_rmse": res.mean_tau_rmse,
                                 "q_rmse_deg": res.q_rmse_deg, "tau_rmse": res.tau_rmse,
-                                "success": res.solution.success}
+                                "success": res.solution.success,
+                                "table": _ocp_table(env).name if k == "MTG" else None}
         result["model"] = kind
         full, rmse = gait_target(config)
         s = result["summary"]
@@ -181,6 +194,7 @@ def _aggregate(results):
         out["mean_joint_torque_rmse"] = stats(
             [x.get("mean_joint_torque_rmse", {}).get("mean") for x in s])
         out["ocp"] = results[0]["ocp"]
+        out["model"] = results[0]["model"]
         out["target"] = {k: results[0]["target"][k] for k in ("full_fraction",
                                                               "max_mean_joint_rmse_deg")}
         out["target_met"] = [r["target"]["met"] for r in results]
@@ -222,7 +236,7 @@ def _print_group(name, results, agg):
         print(f"  mean joint RMSE: {fmt(agg['mean_joint_rmse_deg'], ' deg')}, torque RMSE "
               f"{fmt(agg['mean_joint_torque_rmse'], ' N m')}; OCP TD "
               f"{agg['ocp']['TD']['mean_q_rmse_deg']:.2f} deg / "
-              f"{agg['ocp']['TD']['mean_tau_rmse']:.2f} N m, OCP MTG (B) "
+              f"{agg['ocp']['TD']['mean_tau_rmse']:.2f} N m, OCP MTG (B, {agg['ocp']['MTG']['table']}) "
               f"{agg['ocp']['MTG']['mean_q_rmse_deg']:.2f} deg / "
               f"{agg['ocp']['MTG']['mean_tau_rmse']:.2f} N m")
         t = agg["target"]
@@ -301,9 +315,12 @@ def results_markdown(summary) -> str:
         else:
             steps = ", ".join("-" if x is None else f"{x / 1e6:.2g}M"
                               for x in a["steps_to_criterion"])
+            ocp = a["ocp"][a["model"]]
+            ocp_text = f"{ocp['mean_q_rmse_deg']:.2f} / {ocp['mean_tau_rmse']:.2f}" + (
+                f" ({ocp['table']})" if ocp.get("table") else "")
             gait.append(f"| {name} | {pm(a['full_fraction'], '{:.0%}')} | "
                         f"{pm(a['cycles'], '{:.1f}')} | {pm(a['mean_joint_rmse_deg'], '{:.2f}')}"
-                        f" | {pm(a['mean_joint_torque_rmse'], '{:.1f}')} | "
+                        f" | {pm(a['mean_joint_torque_rmse'], '{:.1f}')} | {ocp_text} | "
                         f"{sum(a['target_met'])} of {len(a['target_met'])}; {steps} | {runs} | "
                         f"{budget} |")
     out = []
@@ -313,8 +330,9 @@ def results_markdown(summary) -> str:
                 "| --- | --- | --- | --- | --- |", *pend, ""]
     if gait:
         out += ["| configuration | episodes at the time limit | gait cycles | mean joint RMSE "
-                "[deg] | torque RMSE [N m] | target met; steps to it | runs (seeds) | steps, "
-                "training wall per run |", "| --- | --- | --- | --- | --- | --- | --- | --- |",
+                "[deg] | torque RMSE [N m] | OCP of the same model, full cycle [deg / N m] | target "
+                "met; steps to it | runs (seeds) | steps, training wall per run |",
+                "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
                 *gait, ""]
     return "\n".join(out)
 
@@ -372,11 +390,11 @@ def _pendulum_figure(plt, folder, records, config):
 
 
 def _gait_figure(plt, folder, records, config, result):
-    import gymnasium as gym
+    from ..rl.envs import make_base_env
 
     best = max(records, key=lambda r: r["length"])
     tr = best["trajectory"]
-    env = gym.make(config.env_id)
+    env = make_base_env(config, evaluation=True)  # the run's own model and MTG table
     base = env.unwrapped
     names = [base.model.joint(j).name for j in range(base.model.njnt)]
     joints = [j for j in names if j not in ("pelvis_tx", "pelvis_ty")]

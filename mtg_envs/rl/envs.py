@@ -49,15 +49,20 @@ class ReciprocalActivation(gym.ActionWrapper):
 WRAPPERS = {"reciprocal": ReciprocalActivation}
 
 
+def make_base_env(config: TrainConfig, *, evaluation=False, render_mode=None) -> gym.Env:
+    """``config``'s environment as ``gym.make`` gives it, without the training wrappers."""
+    kwargs = config.eval_kwargs() if evaluation else dict(config.env_kwargs)
+    if render_mode is not None:
+        kwargs["render_mode"] = render_mode
+    return gym.make(config.env_id, **_env_kwargs(kwargs))
+
+
 def make_single_env(config: TrainConfig, *, evaluation=False, feedforward=None,
                     render_mode=None):
     """One wrapped environment of ``config`` (``evaluation``: its eval kwargs)."""
     from stable_baselines3.common.monitor import Monitor
 
-    kwargs = config.eval_kwargs() if evaluation else dict(config.env_kwargs)
-    if render_mode is not None:
-        kwargs["render_mode"] = render_mode
-    env = gym.make(config.env_id, **_env_kwargs(kwargs))
+    env = make_base_env(config, evaluation=evaluation, render_mode=render_mode)
     if config.action_wrapper:
         env = WRAPPERS[config.action_wrapper](env)
     if config.warm_start:
@@ -86,7 +91,7 @@ def make_feedforward(config: TrainConfig):
         return None
     from .feedforward import ocp_feedforward
 
-    env = gym.make(config.env_id, **_env_kwargs(config.env_kwargs))
+    env = make_base_env(config)
     try:
         return ocp_feedforward(env)
     finally:

@@ -286,10 +286,9 @@ def _zero_feedforward(config):
     """A placeholder table for envs whose only use is holding normalisation stats."""
     if not config.warm_start:
         return None
-    import gymnasium as gym
+    from .envs import make_base_env
 
-    env = gym.make(config.env_id, **{k: tuple(v) if isinstance(v, list) else v
-                                     for k, v in config.env_kwargs.items()})
+    env = make_base_env(config)
     base = env.unwrapped
     table = np.zeros((base.steps_per_cycle, base.action_space.shape[0]))
     env.close()

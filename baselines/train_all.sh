@@ -21,12 +21,22 @@ run() {  # run CONFIG SEED: train unless done; resume if a checkpoint exists
   "$BIN" train "$cfg" --seeds "$seed" --out "$OUT" $extra >> "$OUT/logs/$cfg-seed$seed.log" 2>&1
 }
 
+extend() {  # extend CONFIG SEED STEPS: resume a finished run to a larger budget (a linear
+  # learning-rate schedule restarts from the fraction of the new budget left)
+  local dir="$OUT/$1/seed$2"
+  grep -q "\"total_timesteps\": $3" "$dir/run.json" 2>/dev/null &&
+    grep -q '"status": "done"' "$dir/run.json" && return 0
+  "$BIN" train "$1" --seeds "$2" --out "$OUT" --resume --timesteps "$3" \
+    >> "$OUT/logs/$1-seed$2.log" 2>&1
+}
+
 queue_a() {  # the headline pair (warm start from the OCP against scratch), then the rest
   for s in 0 1; do run gait-td-warm-ppo $s; run gait-td-ppo $s; done
   run gait-td-assist-warm-ppo 0
   run gait-mtg-warm-ppo 0
   run gait-mtg-assist-warm-ppo 0
   run gait-mtg-fitted-warm-ppo 0  # needs out/fit_mtg/tables/ (mtg-envs fit-mtg)
+  extend gait-mtg-fitted-warm-ppo 0 3000000  # still improving at 1M: on to 3M
   run gait-td-warm-ppo 2; run gait-td-ppo 2
 }
 

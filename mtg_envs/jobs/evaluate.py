@@ -178,6 +178,8 @@ def _aggregate(results):
         out["cost_ratio"] = stats([r["mean_cost_ratio"] for r in results])
         out["abs_final_angle_error_deg"] = stats(
             [np.mean([abs(t["final_angle_error_deg"]) for t in r["tasks"]]) for r in results])
+        out["abs_final_velocity"] = stats(
+            [np.mean([abs(t["final_velocity"]) for t in r["tasks"]]) for r in results])
         out["per_task_ratio"] = defaultdict(list)
         for r in results:
             for t in r["tasks"]:
@@ -311,7 +313,7 @@ def results_markdown(summary) -> str:
         if "cost_ratio" in a:
             tasks = "; ".join(f"{k}: {pm(v)}" for k, v in a["per_task_ratio"].items())
             pend.append(f"| {name} | {tasks} | {pm(a['abs_final_angle_error_deg'], '{:.2f}')} "
-                        f"| {runs} | {budget} |")
+                        f"| {pm(a['abs_final_velocity'], '{:.3f}')} | {runs} | {budget} |")
         else:
             steps = ", ".join("-" if x is None else f"{x / 1e6:.2g}M"
                               for x in a["steps_to_criterion"])
@@ -326,8 +328,8 @@ def results_markdown(summary) -> str:
     out = []
     if pend:
         out += ["| configuration | RL cost / OCP optimum per task | mean abs final angle error "
-                "[deg] | runs (seeds) | steps, training wall per run |",
-                "| --- | --- | --- | --- | --- |", *pend, ""]
+                "[deg] | mean abs final velocity [rad/s] | runs (seeds) | steps, training wall "
+                "per run |", "| --- | --- | --- | --- | --- | --- |", *pend, ""]
     if gait:
         out += ["| configuration | episodes at the time limit | gait cycles | mean joint RMSE "
                 "[deg] | torque RMSE [N m] | OCP of the same model, full cycle [deg / N m] | target "

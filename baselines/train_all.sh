@@ -37,6 +37,8 @@ queue_a() {  # the headline pair (warm start from the OCP against scratch), then
   run gait-mtg-assist-warm-ppo 0
   run gait-mtg-fitted-warm-ppo 0  # needs out/fit_mtg/tables/ (mtg-envs fit-mtg)
   extend gait-mtg-fitted-warm-ppo 0 3000000  # still improving at 1M: on to 3M
+  extend gait-mtg-warm-ppo 0 3000000         # Table 3 on the same budget
+  extend gait-mtg-assist-warm-ppo 0 3000000
   run gait-td-warm-ppo 2; run gait-td-ppo 2
 }
 

@@ -435,23 +435,24 @@ def plot_learning_curves(run_dirs, path, labels=None, metrics=None):
         import matplotlib.pyplot as plt
     except ImportError:
         return None
-    curves = []
-    for d in run_dirs:
+    labels = labels or [os.path.basename(d) for d in run_dirs]
+    curves, kept = [], []  # runs without an eval.csv (or an empty one) are left out
+    for d, lab in zip(run_dirs, labels):
         f = os.path.join(d, "eval.csv")
         if not os.path.exists(f):
             continue
         with open(f) as fh:
             rows = list(csv.DictReader(fh))
-        curves.append({k: np.array([float(r[k]) for r in rows]) for k in rows[0]} if rows
-                      else {})
-    curves = [c for c in curves if c]
+        if rows:
+            curves.append({k: np.array([float(r[k]) for r in rows]) for k in rows[0]})
+            kept.append(lab)
+    labels = kept
     if not curves:
         return None
     if metrics is None:
         metrics = [m for m in ("return", "cost", "full_fraction",
                                "mean_joint_tracking_rmse_deg", "length") if m in curves[0]]
     fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.4), squeeze=False)
-    labels = labels or [os.path.basename(d) for d in run_dirs]
     # one colour per configuration (the label before " seed"), one line per run
     configs = list(dict.fromkeys(lab.split(" seed")[0] for lab in labels))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]

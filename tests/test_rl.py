@@ -232,3 +232,18 @@ def test_reciprocal_activation_maps_one_command_to_the_pair():
             "total_timesteps": 1}
     with pytest.raises(ConfigError, match="action_wrapper must be"):
         parse_config({**base, "action_wrapper": "mirror"}, "x")
+
+
+def test_a_policy_on_a_fitted_table_names_the_table_it_needs(tmp_path, subject01):
+    import shutil
+
+    from mtg_envs.jobs.train import export_policy
+    from mtg_envs.mtg.params import TABLE_DIR, resolve_json
+    from mtg_envs.rl.training import train
+
+    table = tmp_path / "fitted.json"
+    shutil.copyfile(resolve_json("hat2d", TABLE_DIR, "MTG table"), table)
+    cfg = tiny(load_config("gait-mtg-ppo"), env_kwargs={"mtg_params": str(table)})
+    run = train(cfg, seed=0, run_dir=str(tmp_path / "run"))
+    readme = open(os.path.join(export_policy(run, str(tmp_path / "policy")), "README.md")).read()
+    assert f"Needs the MTG table {table}" in readme and "fit-mtg" in readme

@@ -95,4 +95,8 @@ def export_policy(run_dir, dest):
                               steps=info.get("timesteps"), env_id=config.env_id,
                               minutes=(info.get("wall_s") or 0) / 60,
                               data=GAIT_DATA_CREDIT if "Gait" in config.env_id else ""))
+        table = config.env_kwargs.get("mtg_params")
+        if isinstance(table, str) and table.endswith(".json"):  # a file, not a bundled table
+            f.write(f"Needs the MTG table {table} (relative to the working directory), which "
+                    "`mtg-envs fit-mtg` writes: it is derived from the data, so not shipped.\n")
     return dest

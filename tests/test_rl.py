@@ -120,10 +120,15 @@ def test_resume_continues_a_run_to_its_budget(tmp_path):
     run = train(cfg, seed=0, run_dir=str(tmp_path / "run"))
     with pytest.raises(RunError, match="holds a run already"):
         train(cfg, seed=0, run_dir=run)
-    longer = cfg.replace(total_timesteps=512)
-    train(longer, seed=0, run_dir=run, resume=True)
+    train(cfg, seed=0, run_dir=run, resume=True, total_timesteps=512)  # extended
     info = json.loads(open(os.path.join(run, "run.json")).read())
     assert info["timesteps"] >= 512 and info["status"] == "done"
+    [resumed] = info["resumed"]
+    assert resumed["total_timesteps"] == 512 and 256 <= resumed["at_steps"] < 512
+    from mtg_envs.jobs.train import export_policy
+
+    readme = open(os.path.join(export_policy(run, str(tmp_path / "policy")), "README.md")).read()
+    assert f"then resumed at {resumed['at_steps']} to 512" in readme
     steps = [int(line.split(",")[0]) for line in open(os.path.join(run, "eval.csv"))
              .read().splitlines()[1:]]
     assert steps == sorted(steps) and steps[-1] >= 512

@@ -95,6 +95,12 @@ def export_policy(run_dir, dest):
                               steps=info.get("timesteps"), env_id=config.env_id,
                               minutes=(info.get("wall_s") or 0) / 60,
                               data=GAIT_DATA_CREDIT if "Gait" in config.env_id else ""))
+        for r in info.get("resumed", []):
+            if r["total_timesteps"] > config.total_timesteps:
+                f.write(f"Trained to its configuration's {config.total_timesteps} steps, then "
+                        f"resumed at {r['at_steps']} to {r['total_timesteps']} (`mtg-envs train "
+                        f"{config.name} --seeds {info.get('seed')} --resume --timesteps "
+                        f"{r['total_timesteps']}`).\n")
         table = config.env_kwargs.get("mtg_params")
         if isinstance(table, str) and table.endswith(".json"):  # a file, not a bundled table
             f.write(f"Needs the MTG table {table} (relative to the working directory), which "

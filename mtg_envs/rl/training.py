@@ -190,7 +190,7 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
     t_start = time.perf_counter()
     feedforward = make_feedforward(config)
     venv = make_vec_env(config, seed, feedforward=feedforward)
-    start_steps, wall_before = 0, 0.0
+    start_steps, wall_before, resumed = 0, 0.0, []
     info_path = os.path.join(run_dir, "run.json")
     if resume:
         with open(latest) as f:
@@ -203,7 +203,11 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
             model.load_replay_buffer(os.path.join(ckpt, ck["replay_buffer"]))
         start_steps = int(ck["steps"])
         with open(info_path) as f:
-            wall_before = float(json.load(f).get("wall_s", 0.0))
+            before = json.load(f)
+        wall_before = float(before.get("wall_s", 0.0))
+        # each resume, with the budget it ran to (a larger one extends a finished run)
+        resumed = before.get("resumed", []) + [{"at_steps": start_steps,
+                                                "total_timesteps": config.total_timesteps}]
         print(f"[{config.name} seed {seed}] resuming at {start_steps} steps", flush=True)
     else:
         venv = normalize(venv, config)
@@ -217,6 +221,8 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
             "seed": seed, "total_timesteps": config.total_timesteps, "n_envs": config.n_envs,
             "threads": int(threads), "versions": _versions(), "status": "running",
             "wall_s": wall_before, "timesteps": start_steps}
+    if resumed:
+        info["resumed"] = resumed
     _write_json(info_path, info)
     callback = _callbacks(config, run_dir, feedforward, config.eval_freq, wall_before,
                           start_steps)

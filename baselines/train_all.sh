@@ -47,6 +47,7 @@ queue_b() {  # one policy per simulation (seeds 0, 1), then the goal-conditioned
   run pendulum-td-I-ppo 1; run pendulum-mtg-I-ppo 1
   run pendulum-td-goal-ppo 0; run pendulum-mtg-goal-ppo 0
   for sim in II III IV; do run pendulum-td-$sim-ppo 1; run pendulum-mtg-$sim-ppo 1; done
+  for sim in I II III IV; do run pendulum-td-$sim-ppo 2; run pendulum-mtg-$sim-ppo 2; done
 }
 
 queue_a & queue_b & wait

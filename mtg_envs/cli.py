@@ -141,7 +141,8 @@ def _main(argv=None) -> int:
     tr.add_argument("--resume", action="store_true",
                     help="continue the runs from their latest checkpoints")
     tr.add_argument("--timesteps", type=int, default=None,
-                    help="override the configurations' total_timesteps")
+                    help="override the configurations' total_timesteps (with --resume, a "
+                         "larger budget extends a finished run; run.json records it)")
     tr.add_argument("--threads", type=int, default=1,
                     help="torch threads (one: two made PPO about 10x slower on 2 cores)")
     ex = sub.add_parser("export-policy", help="copy a finished run's policy into a folder "

@@ -12,6 +12,7 @@ subject01; ``render``: GIFs of a gait env's reference motion and of a policy's r
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 
@@ -55,11 +56,11 @@ def main(argv=None) -> int:
 
 
 def _main(argv=None) -> int:
-    fmt = argparse.ArgumentDefaultsHelpFormatter
-    parser = argparse.ArgumentParser(prog="mtg-envs", description=__doc__, formatter_class=fmt)
-    sub = parser.add_subparsers(dest="command", required=True)
-    _add = sub.add_parser
-    sub.add_parser = lambda *a, **k: _add(*a, formatter_class=fmt, **k)  # defaults in --help
+    # every (sub)command's --help shows its defaults
+    parser_class = functools.partial(argparse.ArgumentParser,
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser = parser_class(prog="mtg-envs", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=parser_class)
     demo = sub.add_parser("demo", help="roll out both pendulum envs through the thesis' "
                           "four simulations with a computed-torque controller; print costs, "
                           "save a rendered frame of each")
@@ -77,7 +78,8 @@ def _main(argv=None) -> int:
     cvg.add_argument("--out", default="out/convergence", help="output folder")
     cvg.add_argument("--seed", type=int, default=0, help="seed of the reset and the actions")
     data = sub.add_parser("data", help="the subject01 example data")
-    data_sub = data.add_subparsers(dest="data_command", required=True)
+    data_sub = data.add_subparsers(dest="data_command", required=True,
+                                 parser_class=parser_class)
     fetch = data_sub.add_parser("fetch", help="download the files (sha256-checked) into the "
                                 "cache, or into --dest")
     fetch.add_argument("--dest", help="target folder (None: the user cache)")

@@ -167,9 +167,7 @@ class GaitTrial:
         """Heel strike ``index`` of ``body`` to the next one, or its first ``fraction``."""
         if body not in self.events:
             raise KeyError(f"no GRF on {body!r}; loaded bodies are {sorted(self.events)}")
-        # only heel strikes inside the coordinates' time (the GRF may cover more)
-        hs = [h for h in self.events[body].heel_strikes
-              if self.time[0] - 1e-9 <= h <= self.time[-1] + 1e-9]
+        hs = self._heel_strikes(body)
         if index + 1 >= len(hs):
             raise ValueError(f"{body} has {len(hs)} heel strikes within the coordinates' "
                              f"{self.time[0]:g}-{self.time[-1]:g} s ({hs}): no complete cycle "
@@ -178,6 +176,11 @@ class GaitTrial:
             raise ValueError(f"fraction must be in (0, 1], got {fraction}")
         start, end = hs[index], hs[index + 1]
         return self.window(start, start + fraction * (end - start))
+
+    def _heel_strikes(self, body) -> list:
+        """``body``'s heel strikes inside the coordinates' time (the GRF may cover more)."""
+        return [h for h in self.events[body].heel_strikes
+                if self.time[0] - 1e-9 <= h <= self.time[-1] + 1e-9]
 
     def mirrored_cycle(self, body="calcn_r", index=0) -> "GaitTrial":
         """A full gait cycle of planar, symmetric walking made from half of one.
@@ -197,13 +200,12 @@ class GaitTrial:
         if out_of_plane:
             raise ValueError(f"mirroring is for planar data; {out_of_plane} are out of the "
                              "sagittal plane (reduce the model to the planar HAT first)")
-        inside = lambda hs: [h for h in hs if self.time[0] - 1e-9 <= h <= self.time[-1] + 1e-9]  # noqa: E731
-        hs = inside(self.events[body].heel_strikes)
+        hs = self._heel_strikes(body)
         if index >= len(hs):
             raise ValueError(f"{body} has {len(hs)} heel strikes within the coordinates: "
                              f"none number {index}")
         start = hs[index]
-        later = [h for h in inside(self.events[other].heel_strikes) if h > start]
+        later = [h for h in self._heel_strikes(other) if h > start]
         if not later:
             raise ValueError(f"no {other} heel strike after {body}'s at {start:.3f} s within "
                              "the coordinates: no half cycle to mirror")

@@ -27,6 +27,7 @@ from collections import defaultdict
 
 import numpy as np
 
+from ..rl.feedforward import ocp_mtg_table, tracking_ocp
 from ..rl.training import EVAL_SEED
 
 _OCP_CACHE: dict = {}
@@ -69,29 +70,14 @@ def _pendulum_ocp(kind, task):
     return _OCP_CACHE[key]
 
 
-def _ocp_table(env):
-    """The MTG table of the OCP beside a gait run: an MTG env's own (a fitted table is not
-    Table 3), Table 3 beside a TD env."""
-    from ..mtg import HAT2D
-
-    base = env.unwrapped
-    return base.actuation.mtgs if base.n_mtg else HAT2D
-
-
 def _gait_ocp(env, kind):
-    import mujoco
-
-    from ..assets_path import asset_path
-    from ..ocp import track
-
+    """:func:`~mtg_envs.rl.feedforward.tracking_ocp`, once per model, MTG table and cycle."""
     base = env.unwrapped
-    kwargs = {"mtg_params": _ocp_table(env)} if kind == "MTG" else {}
-    key = ("gait", kind, kwargs["mtg_params"].name if kwargs else None, base.cycle.time[0],
-           base.cycle.time[-1])
+    key = ("gait", kind, getattr(base, "fullpath", None),
+           ocp_mtg_table(env).name if kind == "MTG" else None,
+           base.cycle.time[0], base.cycle.time[-1])
     if key not in _OCP_CACHE:
-        model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
-        _OCP_CACHE[key] = track(base.cycle, model, kind, cost="B", scheme="trapezoidal",
-                                **kwargs)
+        _OCP_CACHE[key] = tracking_ocp(env, kind)
     return _OCP_CACHE[key]
 
 
@@ -145,7 +131,7 @@ def evaluate_run(run_dir, episodes=None, seed=EVAL_SEED):
                                 "mean_tau_rmse": res.mean_tau_rmse,
                                 "q_rmse_deg": res.q_rmse_deg, "tau_rmse": res.tau_rmse,
                                 "success": res.solution.success,
-                                "table": _ocp_table(env).name if k == "MTG" else None}
+                                "table": ocp_mtg_table(env).name if k == "MTG" else None}
         result["model"] = kind
         full, rmse = gait_target(config)
         s = result["summary"]

@@ -45,10 +45,15 @@ def trial_samples(trial, model, mtgs=HAT2D):
         mtgs, d.q[:, d.hat_dofs], d.qdot[:, d.hat_dofs], d.tau[:, d.hat_tau_cols], trial.time)
 
 
+def in_window(samples: TorqueSamples, window):
+    """Which frames of ``samples`` lie in ``window`` = (t0, t1), s (ends included)."""
+    return (samples.time >= window[0] - 1e-9) & (samples.time <= window[1] + 1e-9)
+
+
 def split_samples(samples: TorqueSamples, window, split: str):
     """(identification samples, held-out joints, words) of one split."""
     t0, t1 = window
-    inside = (samples.time >= t0 - 1e-9) & (samples.time <= t1 + 1e-9)
+    inside = in_window(samples, window)
     joints = samples.joint_names
     if split == "outside-cycle":
         return (samples.select(~inside), joints,
@@ -76,17 +81,16 @@ def run_fit_mtg(out_dir="out/fit_mtg", splits=SPLITS, a_max=0.9, track_window=Tr
     cycle = trial.gait_cycle("calcn_r")
     window = (float(cycle.time[0]), float(cycle.time[-1]))
     samples = trial_samples(trial, model)
-    held_all = samples.select((samples.time >= window[0] - 1e-9)
-                              & (samples.time <= window[1] + 1e-9))
+    held_all = samples.select(in_window(samples, window))
     results = {"window_s": list(window), "a_max": a_max, "splits": {}, "tracking": {}}
     print(f"fit-mtg: {len(samples)} frames {trial.time[0]:.2f}-{trial.time[-1]:.2f} s; "
           f"tracked window {window[0]:.2f}-{window[1]:.2f} s (first right gait cycle)")
 
-    fits = {}
+    fits, parts = {}, {}
     for split in splits:
         part, held_joints, words = split_samples(samples, window, split)
         res = identify(part, HAT2D, a_max=a_max, name=f"hat2d-{split}")
-        fits[split] = res
+        fits[split], parts[split] = res, (part, words)
         path = save_table(res.table, os.path.join(out_dir, "tables", f"hat2d-{split}.json"),
                           provenance={"identified on": words, "mode": res.mode,
                                       "a_max": a_max, "ranges": res.ranges,
@@ -142,7 +146,7 @@ def run_fit_mtg(out_dir="out/fit_mtg", splits=SPLITS, a_max=0.9, track_window=Tr
             _tracking_figure(os.path.join(out_dir, "tracking.png"), runs, window)
     if plots:
         for split in splits:
-            part, _, words = split_samples(samples, window, split)
+            part, words = parts[split]
             _curves_figure(os.path.join(out_dir, f"curves_{split}.png"), fits[split], part,
                            held_all, words)
     with open(os.path.join(out_dir, "identification.json"), "w") as f:
@@ -197,11 +201,10 @@ def _curves_figure(path, res, part: TorqueSamples, held: TorqueSamples, words):
         cols = [k for k, j in enumerate(part.joint_names) if joint_group(j) == grp]
         for c, (kind, d) in enumerate((("flexor", 1.0), ("extensor", -1.0))):
             ax, axv = axes[row, c], axes[row, 2 + c]
+            th = np.linspace(min(part.theta[:, cols].min(), held.theta[:, cols].min()) - 0.3,
+                             max(part.theta[:, cols].max(), held.theta[:, cols].max()) + 0.3, 200)
             for table, style, label in ((HAT2D, "--", "Table 3"), (res.table, "-", "fitted")):
                 m = getattr(table[joint], kind)
-                th = np.linspace(min(part.theta[:, cols].min(), held.theta[:, cols].min()) - 0.3,
-                                 max(part.theta[:, cols].max(), held.theta[:, cols].max()) + 0.3,
-                                 200)
                 ax.plot(np.degrees(th), m.tau0 * active_torque_angle(th, m.h, m.k, m.p),
                         "k" + style, label=f"{label}: tau0 fA")
                 w = np.linspace(-m.qdot_max, m.qdot_max, 200)  # flexion velocity

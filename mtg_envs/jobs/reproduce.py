@@ -49,6 +49,7 @@ from ..assets_path import asset_path
 from ..data import subject01_trial
 from ..ocp import predict, track
 from ..ocp import thesis_tables as thesis
+from ..ocp.tracking import default_mesh_intervals
 from ..ocp.tracking import TABLE_JOINTS, TrackingData, capacity_shortfall
 
 HEADER = ("Lumbar ext.", "Hip R", "Hip L", "Knee R", "Knee L", "Ankle R", "Ankle L", "Mean")
@@ -147,7 +148,7 @@ def run_reproduction(out_dir="out/reproduce", quick=False, fraction=0.8,
     model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
     trial = subject01_trial()
     cycle = trial.gait_cycle("calcn_r", fraction=fraction)
-    mesh = intervals or (len(cycle.time) - 1)
+    mesh = intervals or default_mesh_intervals(float(cycle.time[-1] - cycle.time[0]))
     results["settings"]["tracking_mesh_intervals"] = mesh
     results["settings"]["window_s"] = [float(cycle.time[0]), float(cycle.time[-1])]
     runs = {}

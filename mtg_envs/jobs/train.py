@@ -101,8 +101,10 @@ def export_policy(run_dir, dest):
                         f"resumed at {r['at_steps']} to {r['total_timesteps']} (`mtg-envs train "
                         f"{config.name} --seeds {info.get('seed')} --resume --timesteps "
                         f"{r['total_timesteps']}`).\n")
+        from ..mtg import PARAMETER_SETS
+
         table = config.env_kwargs.get("mtg_params")
-        if isinstance(table, str) and table.endswith(".json"):  # a file, not a bundled table
+        if isinstance(table, str) and table not in PARAMETER_SETS:  # a file, not bundled
             f.write(f"Needs the MTG table {table} (relative to the working directory), which "
                     "`mtg-envs fit-mtg` writes: it is derived from the data, so not shipped.\n")
     return dest

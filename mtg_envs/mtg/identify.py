@@ -43,6 +43,7 @@ import numpy as np
 
 from .curves import active_torque_angle, force_velocity
 from .params import HAT2D, TABLE_DIR, MTGSet, load_table, resolve_json
+from .torque import MTGOptions, per_unit_torque
 
 #: Parameters the identification can fit (where a range allows).
 FITTABLE = ("tau0", "h", "p", "qdot_max")
@@ -182,18 +183,14 @@ def load_ranges(ranges="hat2d") -> IdentificationRanges:
 # ------------------------------------------------------------------------------ capacity
 def capacity(samples: TorqueSamples, mtgs: MTGSet, smooth_fv: bool = True):
     """Torque (N m, >= 0) of each joint's flexor and extensor at full activation on
-    every sample: two arrays ``(n, n_joints)``."""
-    out = []
-    for kind, direction in (("flexor", 1.0), ("extensor", -1.0)):
-        cols = []
-        for k, jn in enumerate(samples.joint_names):
-            m = getattr(mtgs[jn], kind)
-            fa = active_torque_angle(samples.theta[:, k], m.h, m.k, m.p)
-            fv = force_velocity(-direction * samples.theta_dot[:, k] / m.qdot_max,
-                                smooth=smooth_fv)
-            cols.append(m.tau0 * fa * fv)
-        out.append(np.column_stack(cols))
-    return out[0], out[1]
+    every sample (:func:`~mtg_envs.mtg.torque.per_unit_torque`, no passive element): two
+    arrays ``(n, n_joints)`` in the samples' joint order."""
+    sub = MTGSet(mtgs.name, tuple(mtgs[j] for j in samples.joint_names), mtgs.source)
+    P = sub.arrays()  # MTG i belongs to sample column P.joint_of[i]; flexor, extensor
+    per = P.tau0 * per_unit_torque(samples.theta[:, P.joint_of],
+                                   samples.theta_dot[:, P.joint_of], 1.0, P,
+                                   MTGOptions(smooth_fv=smooth_fv))
+    return per[:, 0::2], per[:, 1::2]
 
 
 def shortfall(samples: TorqueSamples, mtgs: MTGSet, a_max: float = 1.0,
@@ -295,7 +292,7 @@ def identify(samples: TorqueSamples, prior=HAT2D, ranges="hat2d", *, free=FITTAB
                 values[key] = x0 + sd * zi
 
     flex_sign = {"flexor": 1.0, "extensor": -1.0}
-    residuals, weights_tau0 = [], []
+    residuals = []
     for k, jn in enumerate(samples.joint_names):
         grp = joint_group(jn) if share_sides else jn
         for kind in KINDS:
@@ -311,7 +308,6 @@ def identify(samples: TorqueSamples, prior=HAT2D, ranges="hat2d", *, free=FITTAB
                 -flex_sign[kind] * thd / qdm, smooth=smooth_fv)
             scale = getattr(prior[jn], kind).tau0
             residuals.append((a_max * cap - ca.DM(tau[rows])) / scale)
-            weights_tau0.append(len(rows))
     if not z:
         raise ValueError("nothing to fit: no parameter of `free` has a range in "
                          f"{rg.path or rg.name}")

@@ -28,6 +28,8 @@ the thesis' Table 3 (extension 127.6 N m > flexion 44.3 N m).
 
 from __future__ import annotations
 
+import json
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -223,7 +225,7 @@ class MTGArrays:
 
 # --------------------------------------------------------------------------------------
 # Parameter-table files (JSON): one MTGSet per file, with units and provenance.
-TABLE_DIR = __import__("os").path.join(__import__("os").path.dirname(__file__), "tables")
+TABLE_DIR = os.path.join(os.path.dirname(__file__), "tables")
 
 #: Units of every number of a table file.
 UNITS = {"tau0": "N m", "qdot_max": "rad/s", "h": "rad (flexion angle)", "k": "1",
@@ -268,8 +270,6 @@ def table_from_dict(doc: dict, where: str = "table") -> MTGSet:
 
 def resolve_json(name_or_path, folder: str, what: str) -> str:
     """The path of a JSON file given as a path or as the name of one in ``folder``."""
-    import os
-
     path = os.fspath(name_or_path)
     if os.path.isfile(path):
         return path
@@ -284,9 +284,6 @@ def resolve_json(name_or_path, folder: str, what: str) -> str:
 def load_table(table) -> MTGSet:
     """An MTGSet from an MTGSet (returned as is), a bundled table's name (``"hat2d"``,
     ``"pendulum"``, ``mtg_envs/mtg/tables/<name>.json``) or a JSON file's path."""
-    import json
-    import os
-
     if isinstance(table, MTGSet):
         return table
     if not isinstance(table, (str, os.PathLike)):
@@ -303,8 +300,6 @@ def load_table(table) -> MTGSet:
 
 def save_table(mtgs: MTGSet, path, provenance: dict | None = None) -> str:
     """Write a parameter table file (JSON, with units and provenance); returns the path."""
-    import json
-
     with open(path, "w") as f:
         json.dump(table_to_dict(mtgs, provenance), f, indent=1)
         f.write("\n")

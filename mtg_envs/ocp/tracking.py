@@ -66,6 +66,11 @@ TD_WEIGHTS = (1.0, 0.1, 0.0)
 #: per frame there; a 1 kHz trial gets the same density, not 1000 intervals a second).
 MESH_DENSITY = 60.0
 
+
+def default_mesh_intervals(duration_s: float) -> int:
+    """The tracking mesh of a window of ``duration_s`` seconds: :data:`MESH_DENSITY`."""
+    return max(1, int(round(duration_s * MESH_DENSITY)))
+
 #: Joint order of the thesis' tables (7 and 8 onwards).
 TABLE_JOINTS = ("lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r",
                 "knee_angle_l", "ankle_angle_r", "ankle_angle_l")
@@ -270,7 +275,7 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
             parts.append(np.zeros(na + (nj if reserve_weight is not None else 0)))
         return np.concatenate(parts)
 
-    n_int = mesh_intervals or max(1, int(round(data.T * MESH_DENSITY)))
+    n_int = mesh_intervals or default_mesh_intervals(data.T)
     mesh = np.linspace(0.0, 1.0, n_int + 1)
     # typical magnitudes (IPOPT sees scaled variables): coordinates 1, velocities 5,
     # activations 1, accelerations 50, torques 100, activation rates 10; path

@@ -151,9 +151,8 @@ def parse_config(raw: dict, name: str, path: str = "") -> TrainConfig:
     for key in ("source", "env_id", "algo", "total_timesteps"):
         if key not in raw:
             raise ConfigError(f"{where}: missing required key {key!r}")
-    for key in ("source", "env_id", "algo", "policy", "action_wrapper"):
-        if key in raw and not (isinstance(raw[key], str) and (raw[key] or key ==
-                                                              "action_wrapper")):
+    for key in ("source", "env_id", "algo", "policy"):
+        if key in raw and not (isinstance(raw[key], str) and raw[key]):
             raise ConfigError(f"{where}: {key} must be a non-empty string")
     for key in _INT:
         if key in raw:

@@ -19,24 +19,35 @@ The feedforward is derived from the trial's time series: it is computed when nee
 from __future__ import annotations
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from ..assets_path import asset_path
+
+def tracking_ocp(env, kind: str | None = None):
+    """The tracking OCP (cost B, trapezoidal) of a gait env's own reference cycle on its
+    own model. ``kind`` defaults to the env's; MTG tracking uses the env's MTG table (a
+    fitted one is not Table 3), or Table 3 beside a torque-driven env."""
+    from ..ocp import track
+
+    base = env.unwrapped
+    kind = kind or ("MTG" if base.n_mtg else "TD")
+    kwargs = {"mtg_params": ocp_mtg_table(env)} if kind == "MTG" else {}
+    return track(base.cycle, base.model, kind, cost="B", scheme="trapezoidal", **kwargs)
+
+
+def ocp_mtg_table(env):
+    """The MTG table of a gait env's MTG tracking OCP (see :func:`tracking_ocp`)."""
+    from ..mtg import HAT2D
+
+    base = env.unwrapped
+    return base.actuation.mtgs if base.n_mtg else HAT2D
 
 
 def ocp_feedforward(env) -> np.ndarray:
     """``(steps_per_cycle, n_actions)`` feedforward actions of a gait env (see module doc)."""
-    from ..ocp import track
-
     base = env.unwrapped
     mtg = base.n_mtg > 0
-    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
-    # the OCP of the env's own MTGs (a fitted table, not always Table 3)
-    kwargs = {"mtg_params": base.actuation.mtgs} if mtg else {}
-    result = track(base.cycle, model, "MTG" if mtg else "TD", cost="B", scheme="trapezoidal",
-                   **kwargs)
+    result = tracking_ocp(env)
     if not result.solution.success:
         raise RuntimeError(f"the feedforward's tracking OCP failed: {result.solution.status}")
     grid = np.arange(base.steps_per_cycle) * base.dt

@@ -12,6 +12,16 @@
   <option timestep="0.002" gravity="0 0 -9.80665" integrator="implicitfast"/>
   <custom>
     <text name="mtg_envs_coordinate_map" data="pelvis_tx=pelvis_tx:+1 pelvis_ty=pelvis_ty:+1 pelvis_tilt=pelvis_tilt:+1 hip_flexion_r=hip_flexion_r:+1 knee_angle_r=knee_angle_r:+1 ankle_angle_r=ankle_angle_r:+1 hip_flexion_l=hip_flexion_l:+1 knee_angle_l=knee_angle_l:+1 ankle_angle_l=ankle_angle_l:+1 lumbar_extension=lumbar_extension:+1"/>
+    <text name="smooth_contact_spheres" data="heel_r toe_r heel_l toe_l"/>
+    <numeric name="smooth_contact_stiffness" data="3067776"/>
+    <numeric name="smooth_contact_dissipation" data="2"/>
+    <numeric name="smooth_contact_static_friction" data="0.8"/>
+    <numeric name="smooth_contact_dynamic_friction" data="0.8"/>
+    <numeric name="smooth_contact_viscous_friction" data="0.5"/>
+    <numeric name="smooth_contact_transition_velocity" data="0.2"/>
+    <numeric name="smooth_contact_constant_contact_force" data="1e-05"/>
+    <numeric name="smooth_contact_hertz_smoothing" data="300"/>
+    <numeric name="smooth_contact_hunt_crossley_smoothing" data="50"/>
   </custom>
   <visual>
     <global offwidth="640" offheight="480"/>
@@ -33,6 +43,7 @@
   <worldbody>
     <light pos="0 -3 4" dir="0 0.6 -0.8" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="0" conaffinity="1" condim="3" friction="0.9 0.005 0.0001"/>
+    <site name="contact_frame" pos="0 0 0" size="0.01" group="3"/>
     <body name="pelvis" pos="0 -0.02 0" quat="0.7071067812 0.7071067812 0 0">
       <camera name="track" mode="trackcom" pos="0 -0.2 3.2" xyaxes="1 0 0 0 1 0"/>
       <joint name="pelvis_tx" type="slide" axis="1 0 0"/>
@@ -57,11 +68,13 @@
             <body name="calcn_r" pos="-0.0543288 -0.0467315 0.00882272" quat="1 0 0 0">
               <inertial pos="0.102708 0.0308124 0" mass="1.207350269" fullinertia="0.00142646 0.00397371 0.00417749 0 0 0"/>
               <geom class="bone" type="capsule" fromto="0 0 0 0.183642 -0.00205416 0.00110925"/>
-              <geom name="heel_r" class="contact" type="sphere" size="0.03" pos="0.02 -0.015 0"/>
+              <geom name="heel_r" class="contact" type="sphere" size="0.03" pos="0.02 -0.027 0"/>
+              <site name="heel_r" pos="0.02 -0.027 0" size="0.005" group="3"/>
               <body name="toes_r" pos="0.183642 -0.00205416 0.00110925" quat="1 0 0 0">
                 <inertial pos="0.035537 0.00616248 -0.0179739" mass="0.2092096545" fullinertia="0.00010189 0.00020378 0.00010189 0 0 0"/>
                 <geom class="bone" type="capsule" size="0.02" fromto="0 0 0 0.071074 0.01232496 -0.0359478"/>
-                <geom name="toe_r" class="contact" type="sphere" size="0.02" pos="0.05 -0.02 0"/>
+                <geom name="toe_r" class="contact" type="sphere" size="0.02" pos="0.05 -0.034 0"/>
+                <site name="toe_r" pos="0.05 -0.034 0" size="0.005" group="3"/>
               </body>
             </body>
           </body>
@@ -82,11 +95,13 @@
             <body name="calcn_l" pos="-0.0543288 -0.0467315 -0.00882272" quat="1 0 0 0">
               <inertial pos="0.102708 0.0308124 0" mass="1.207350269" fullinertia="0.00142646 0.00397371 0.00417749 0 0 0"/>
               <geom class="bone" type="capsule" fromto="0 0 0 0.183642 -0.00205416 -0.00110925"/>
-              <geom name="heel_l" class="contact" type="sphere" size="0.03" pos="0.02 -0.015 0"/>
+              <geom name="heel_l" class="contact" type="sphere" size="0.03" pos="0.02 -0.027 0"/>
+              <site name="heel_l" pos="0.02 -0.027 0" size="0.005" group="3"/>
               <body name="toes_l" pos="0.183642 -0.00205416 -0.00110925" quat="1 0 0 0">
                 <inertial pos="0.035537 0.00616248 0.0179739" mass="0.2092096545" fullinertia="0.00010189 0.00020378 0.00010189 0 0 0"/>
                 <geom class="bone" type="capsule" size="0.02" fromto="0 0 0 0.071074 0.01232496 0.0359478"/>
-                <geom name="toe_l" class="contact" type="sphere" size="0.02" pos="0.05 -0.02 0"/>
+                <geom name="toe_l" class="contact" type="sphere" size="0.02" pos="0.05 -0.034 0"/>
+                <site name="toe_l" pos="0.05 -0.034 0" size="0.005" group="3"/>
               </body>
             </body>
           </body>

@@ -38,7 +38,7 @@ def test_a_3d_model_is_reduced_to_the_planar_hat(planar2354):
     for name in ("pelvis_list", "hip_adduction_r", "hip_rotation_l", "subtalar_angle_r",
                  "mtp_angle_l", "lumbar_bending", "pelvis_tz"):
         assert name in locked
-    assert m.nu == 14 + 7 + 3
+    assert m.nu == 14 + 7 + 3 + 4 * 4  # MTGs, dampers, residuals, 4 contact spheres' actuators
 
 
 def test_planar_id_of_the_3d_trial_is_close_to_opensims_3d_id(planar2354):

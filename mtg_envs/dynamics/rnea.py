@@ -5,8 +5,10 @@ at the world origin, for trees of hinge and slide joints (several per body allow
 applied in order as MuJoCo does). Everything comes from the model's fields
 (``body_pos``, ``body_quat``, ``jnt_axis``, ``jnt_pos``, ``body_ipos``, ``body_iquat``,
 ``body_inertia``, ``body_mass``, ``opt.gravity``): the MJCF stays the single source of
-truth. Joint damping, springs, armature and contacts are not included (the gait models
-have none; contacts are replaced by measured ground reaction forces).
+truth. Joint damping, springs, armature and MuJoCo's own contacts are not included (the gait
+models have none): ground reactions enter as external loads, either measured or from
+the smooth contact model (:mod:`mtg_envs.contact`). The body kinematics are
+:func:`~mtg_envs.dynamics.kinematics.tree_kinematics`.
 
 External loads act on named bodies, each a force ``F`` (N) at a world point ``P`` (m)
 plus a free moment ``T`` (N m), all in MuJoCo world coordinates.
@@ -16,24 +18,8 @@ from __future__ import annotations
 
 import casadi as ca
 import mujoco
-import numpy as np
 
-
-def _quat_to_mat(q):
-    m = np.zeros(9)
-    mujoco.mju_quat2Mat(m, np.asarray(q, dtype=float))
-    return m.reshape(3, 3)
-
-
-def _rodrigues(axis, angle):
-    """Rotation by ``angle`` (symbolic) about the unit ``axis`` (symbolic 3-vector)."""
-    K = ca.skew(axis)
-    return ca.SX.eye(3) + ca.sin(angle) * K + (1 - ca.cos(angle)) * (K @ K)
-
-
-def _crm(v, m):
-    """Spatial motion cross product v x m, vectors as (angular, linear) pairs."""
-    return (ca.cross(v[0], m[0]), ca.cross(v[0], m[1]) + ca.cross(v[1], m[0]))
+from .kinematics import _quat_to_mat, check_tree, tree_kinematics
 
 
 def _crf(v, f):
@@ -46,8 +32,9 @@ def inverse_dynamics(model: mujoco.MjModel, loaded_bodies=(), expand=True) -> ca
 
     Args:
         model: compiled MJCF with only hinge and slide joints.
-        loaded_bodies: names of bodies that carry an external load; ``F``, ``P``, ``T``
-            are ``3 x len(loaded_bodies)`` (world frame, columns in that order).
+        loaded_bodies: names of the bodies that carry each external load (a body may
+            carry several); ``F``, ``P``, ``T`` are ``3 x len(loaded_bodies)`` (world
+            frame, columns in that order).
         expand: return an SX-expanded function (fast in NLPs).
 
     Returns:
@@ -55,11 +42,7 @@ def inverse_dynamics(model: mujoco.MjModel, loaded_bodies=(), expand=True) -> ca
         loaded, ``F, P, T``; output ``tau`` (``nv``): the generalized forces that produce
         ``qddot``, i.e. MuJoCo's ``qfrc_inverse`` minus the external loads' ``J^T f``.
     """
-    bad = [model.joint(j).name for j in range(model.njnt)
-           if int(model.jnt_type[j]) not in (int(mujoco.mjtJoint.mjJNT_HINGE),
-                                             int(mujoco.mjtJoint.mjJNT_SLIDE))]
-    if bad:
-        raise ValueError(f"inverse_dynamics supports hinge and slide joints only; {bad} are not")
+    check_tree(model)
     if model.nq != model.nv:
         raise ValueError("inverse_dynamics needs nq == nv")
     load_ids = []
@@ -72,41 +55,12 @@ def inverse_dynamics(model: mujoco.MjModel, loaded_bodies=(), expand=True) -> ca
     nv, nl = model.nv, len(load_ids)
     q, qd, qdd = ca.SX.sym("q", nv), ca.SX.sym("qdot", nv), ca.SX.sym("qddot", nv)
     F, P, T = ca.SX.sym("F", 3, nl), ca.SX.sym("P", 3, nl), ca.SX.sym("T", 3, nl)
-    zero = ca.SX.zeros(3)
-    g = ca.DM(model.opt.gravity)
-
+    tree = tree_kinematics(model, q, qd, qdd)
+    R, x, V, A, S = tree.R, tree.x, tree.V, tree.A, tree.S
     nb = model.nbody
-    R = [ca.SX.eye(3)] * nb
-    x = [zero] * nb
-    V = [(zero, zero)] * nb
-    A = [(zero, -g)] * nb  # gravity as a base acceleration
     f = [None] * nb
-    S = {}  # dof -> motion subspace (world)
     for b in range(1, nb):
-        p = int(model.body_parentid[b])
-        Rb = R[p] @ ca.DM(_quat_to_mat(model.body_quat[b]))
-        xb = x[p] + R[p] @ ca.DM(model.body_pos[b])
-        Vb, Ab = V[p], A[p]
-        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
-            dof = int(model.jnt_dofadr[j])
-            qa = int(model.jnt_qposadr[j])
-            angle = q[dof] - float(model.qpos0[qa])
-            axis = Rb @ ca.DM(model.jnt_axis[j])
-            if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE):
-                anchor = xb + Rb @ ca.DM(model.jnt_pos[j])
-                Rj = _rodrigues(axis, angle)
-                Rb = Rj @ Rb
-                xb = anchor + Rj @ (xb - anchor)
-                s = (axis, ca.cross(anchor, axis))
-            else:
-                xb = xb + axis * angle
-                s = (zero, axis)
-            S[dof] = s
-            Vb = (Vb[0] + s[0] * qd[dof], Vb[1] + s[1] * qd[dof])
-            c = _crm(Vb, s)
-            Ab = (Ab[0] + s[0] * qdd[dof] + c[0] * qd[dof],
-                  Ab[1] + s[1] * qdd[dof] + c[1] * qd[dof])
-        R[b], x[b], V[b], A[b] = Rb, xb, Vb, Ab
+        xb, Rb, Vb, Ab = x[b], R[b], V[b], A[b]
         # body inertia in world coordinates at the origin
         m = float(model.body_mass[b])
         com = xb + Rb @ ca.DM(model.body_ipos[b])
@@ -121,8 +75,7 @@ def inverse_dynamics(model: mujoco.MjModel, loaded_bodies=(), expand=True) -> ca
         IV = inertia_times(Vb)
         cf = _crf(Vb, IV)
         fb = (IA[0] + cf[0], IA[1] + cf[1])
-        if b in load_ids:
-            k = load_ids.index(b)
+        for k in (k for k, lb in enumerate(load_ids) if lb == b):  # every load on b
             fb = (fb[0] - ca.cross(P[:, k], F[:, k]) - T[:, k], fb[1] - F[:, k])
         f[b] = fb
 

@@ -4,6 +4,10 @@
 
 * an optional :class:`~mtg_envs.actuation.MTGActuation`, re-evaluated before every
   physics step (never held over the ``frame_skip`` steps of one env step);
+* the ground contact: ``contact="smooth"`` drives the MJCF's contact spheres with the
+  smooth contact law shared with the optimal control
+  (:class:`~mtg_envs.contact.ContactActuation`, before every physics step) and turns
+  MuJoCo's own contact off for them; ``"mujoco"`` leaves MuJoCo's soft contact;
 * MTG activations, either equal to the action (``activation_dynamics=False``) or
   driven by it through first-order dynamics integrated at the physics step;
 * action validation: a wrong shape or a non-finite value raises ``ValueError``;
@@ -38,6 +42,8 @@ class MTGMujocoEnv(MujocoEnv):
             drives the activations through :func:`~mtg_envs.mtg.activation_rate`.
         mtg_backend: MTG evaluator, ``"auto"``, ``"native"`` or ``"numpy"``
             (:class:`~mtg_envs.actuation.MTGActuation`).
+        contact: ``None`` (the model's geoms as MuJoCo sees them), ``"smooth"`` or
+            ``"mujoco"`` (see the module docstring; models with contact spheres).
         mtg_implicit: integrate the MTGs' velocity dependence implicitly (default; see
             :mod:`mtg_envs.actuation`); ``False`` holds each MTG torque over the physics
             step (explicit: unstable at 2 ms with Table 3's MTGs, for comparisons only).
@@ -46,7 +52,8 @@ class MTGMujocoEnv(MujocoEnv):
 
     def __init__(self, xml_file, frame_skip, observation_space, *, mtgs: MTGSet | None = None,
                  mtg_options: MTGOptions = MTGOptions(), activation_dynamics: bool = False,
-                 mtg_backend: str = "auto", mtg_implicit: bool = True, **kwargs):
+                 mtg_backend: str = "auto", mtg_implicit: bool = True,
+                 contact: str | None = None, **kwargs):
         if int(frame_skip) != frame_skip or frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
         self._mtgs = mtgs
@@ -58,8 +65,23 @@ class MTGMujocoEnv(MujocoEnv):
                                           backend=mtg_backend, implicit=mtg_implicit)
             self.actuation.bind(self.data)
         self.n_mtg = 0 if self.actuation is None else self.actuation.n
+        self.contact = self._bind_contact(contact, mtg_backend)
         self.metadata = {**self.metadata, "render_fps": int(np.round(1.0 / self.dt))}
         self._episode_state = "not reset"  # then "running" or "terminated"
+
+    def _bind_contact(self, contact, mtg_backend):
+        if contact is None or contact == "mujoco":
+            return None
+        if contact != "smooth":
+            raise ValueError(f"contact must be 'smooth' or 'mujoco', got {contact!r}")
+        from ..contact import ContactActuation, read_spheres
+
+        for name in read_spheres(self.model).names:  # MuJoCo's own contact off for them
+            self.model.geom_contype[self.model.geom(name).id] = 0
+            self.model.geom_conaffinity[self.model.geom(name).id] = 0
+        act = ContactActuation(self.model, "casadi" if mtg_backend == "numpy" else "auto")
+        act.bind(self.data)
+        return act
 
     def reset(self, *, seed=None, options=None):
         out = super().reset(seed=seed, options=options)
@@ -110,7 +132,7 @@ class MTGMujocoEnv(MujocoEnv):
             excitation: MTG excitations (or activations, without activation dynamics).
         Calls :meth:`_after_substep` after each ``mj_step`` with the MTG torques used.
         """
-        model, data, actuation = self.model, self.data, self.actuation
+        model, data, actuation, contact = self.model, self.data, self.actuation, self.contact
         data.ctrl[direct_ids] = direct_ctrl
         tau_mtg = None
         if actuation is not None:
@@ -118,6 +140,8 @@ class MTGMujocoEnv(MujocoEnv):
         for _ in range(self.frame_skip):
             if actuation is not None:
                 tau_mtg = actuation.apply()
+            if contact is not None:
+                contact.apply()
             mujoco.mj_step(model, data)
             self._after_substep(tau_mtg)
 

@@ -152,8 +152,9 @@ def _run(env_id, xml_file, timestep, env_dt, steps, contact, gravity, seed, phas
         path = mjcf_with_timestep(xml_file, timestep, tmp)
         env = gym.make(env_id, xml_file=path, frame_skip=frame_skip, **env_kwargs).unwrapped
     try:
-        if not contact:
+        if not contact:  # MuJoCo's contact, and the smooth contact's actuators (ctrl 0)
             env.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+            env.contact = None
         if not gravity:
             env.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
         options = {"phase": phase} if phase is not None else None

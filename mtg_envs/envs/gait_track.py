@@ -55,6 +55,9 @@ JOINTS = ("hip_flexion_r", "knee_angle_r", "ankle_angle_r", "hip_flexion_l", "kn
           "ankle_angle_l", "lumbar_extension")
 PELVIS = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
 
+#: Ground contact of the gait envs (``contact=`` kwarg): see the module docstring.
+DEFAULT_CONTACT = "smooth"
+
 DEFAULT_WEIGHTS = {"pose": (0.5, 2.0), "velocity": (0.1, 0.05), "pelvis": (0.2, 20.0),
                    "feet": (0.2, 40.0)}
 """Reward terms: name -> (weight, kernel k)."""
@@ -104,6 +107,10 @@ class _GaitTrackEnv(MTGMujocoEnv):
         cyclic_reference: the trial window is a gait cycle, repeated (default); ``False``
             plays any window once (half a cycle, a stretch without a full cycle; a dict
             ``trial`` is then used whole) and truncates the episode at its end.
+        contact: ``"smooth"`` (default): the heel and toe spheres' smooth contact law,
+            the one the optimal control uses (:mod:`mtg_envs.contact`); ``"mujoco"``:
+            MuJoCo's soft contact between the spheres and the floor (the -v0 envs'
+            contact before the smooth law existed; committed policies trained on it pin it).
         episode_steps: the env truncates an episode after this many steps (default
             1000, 8 s) and reports the episode statistics then. It is the env's own
             limit, not a TimeLimit wrapper's (whose limit the env could not see).
@@ -116,6 +123,11 @@ class _GaitTrackEnv(MTGMujocoEnv):
                  max_pose_error, max_tx_error, reset_noise_scale, episode_steps, n_act,
                  mtg_kwargs, kwargs):
         self._cyclic = bool(kwargs.pop("cyclic_reference", True))
+        contact = kwargs.pop("contact", DEFAULT_CONTACT)
+        if contact not in ("smooth", "mujoco"):
+            raise ValueError(f"contact must be 'smooth' (the contact law the optimal control "
+                             f"shares) or 'mujoco' (MuJoCo's soft contact), got {contact!r}")
+        mtg_kwargs = {**mtg_kwargs, "contact": contact}
         self._cycle = _load_cycle(trial, cycle_body, self._cyclic)
         weights = dict(DEFAULT_WEIGHTS)
         if reward_weights is not None and not isinstance(reward_weights, dict):

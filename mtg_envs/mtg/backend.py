@@ -1,7 +1,7 @@
 """Backend switch: one function body for numpy arrays and CasADi symbols.
 
 The MTG equations in :mod:`mtg_envs.mtg.curves` are written against the tiny
-namespace below (``exp``, ``sqrt``, ``where``, ``fmin``, ``fmax``, ``take`` to gather
+namespace below (``exp``, ``sqrt``, ``tanh``, ``where``, ``fmin``, ``fmax``, ``take`` to gather
 vector elements by index along the last axis, ``concat`` to join vectors, and
 ``directional_derivative``, see :func:`_numpy_directional_derivative`). Which one is
 used follows the arguments: any CasADi ``SX``/``MX``/``DM`` selects CasADi,
@@ -46,6 +46,7 @@ NUMPY = SimpleNamespace(
     name="numpy",
     exp=np.exp,
     sqrt=np.sqrt,
+    tanh=np.tanh,
     where=np.where,
     fmin=np.minimum,
     fmax=np.maximum,
@@ -65,6 +66,7 @@ if _ca is not None:
         name="casadi",
         exp=_ca.exp,
         sqrt=_ca.sqrt,
+        tanh=_ca.tanh,
         where=_ca.if_else,
         fmin=_ca.fmin,
         fmax=_ca.fmax,

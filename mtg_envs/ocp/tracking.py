@@ -59,6 +59,10 @@ from .transcription import SCHEMES, Problem, solve
 COST_FUNCTIONS = {"A": (1.0, 0.1, 0.001, 0.01), "B": (1.0, 1.0, 0.001, 0.01),
                   "C": (1.0, 0.1, 0.01, 0.01), "D": (1.0, 0.1, 0.001, 0.1)}
 
+#: Weight of the GRF tracking term with contact (per (% body weight)^2, so a 10 % BW
+#: error of one force component costs what 3.2 deg of one coordinate does).
+GRF_WEIGHT = 0.1
+
 #: Table 4 weights of the torque-driven cost: (w_q, w_tau, w_qddot).
 TD_WEIGHTS = (1.0, 0.1, 0.0)
 
@@ -100,6 +104,9 @@ class TrackingResult:
     activations: np.ndarray | None = None
     pelvis_rmse_m: dict | None = None        # pelvis_tx, pelvis_ty RMSE, m
     pelvis_tilt_rmse_deg: float | None = None
+    grf: np.ndarray | None = None       # with contact: (points, feet, 3) model GRF, N
+    grf_exp: np.ndarray | None = None   # the measured GRF at the same points
+    grf_rmse_bw: dict | None = None     # per foot and axis (x, z), % body weight
 
     @property
     def success(self) -> bool:
@@ -123,7 +130,10 @@ class TrackingResult:
         return {**self.solution.summary(), "q_rmse_deg": self.q_rmse_deg,
                 "tau_rmse_Nm": self.tau_rmse, "mean_q_rmse_deg": self.mean_q_rmse_deg,
                 "mean_tau_rmse_Nm": self.mean_tau_rmse, "pelvis_rmse_m": self.pelvis_rmse_m,
-                "pelvis_tilt_rmse_deg": self.pelvis_tilt_rmse_deg}
+                "pelvis_tilt_rmse_deg": self.pelvis_tilt_rmse_deg,
+                "grf_rmse_bw": self.grf_rmse_bw,
+                "max_path_residual": float(np.abs(self.solution.extra.get(
+                    "path_residual", np.zeros(1))).max())}
 
 
 class TrackingData:
@@ -175,6 +185,39 @@ class TrackingData:
                                self.interp(self.q, s), self.interp(self.tau, s)])
 
 
+def body_weight(model: mujoco.MjModel) -> float:
+    """The model's weight, N (total mass times |g|)."""
+    return float(model.body_mass.sum() * np.linalg.norm(model.opt.gravity))
+
+
+def contact_loads(model: mujoco.MjModel, feet, q, qdot):
+    """The smooth contact's loads on the model at symbolic ``q, qdot``.
+
+    Returns ``(foot_grf, F, P, bodies)``: per body of ``feet`` (the bodies the measured
+    GRF act on, e.g. ``calcn_r``) the sum of the forces of the spheres on it or its
+    descendants (``3 x len(feet)``, world frame), and each sphere's force, point and
+    body for the inverse dynamics.
+    """
+    from ..contact import contact_function, read_spheres
+
+    sph = read_spheres(model)
+    F, P, _ = contact_function(model, sph)(q, qdot)
+    foot_ids = [model.body(f).id for f in feet]
+    cols = []
+    for k, b in enumerate(sph.body_ids):
+        chain = [b]
+        while chain[-1] > 0:
+            chain.append(int(model.body_parentid[chain[-1]]))
+        owner = [f for f in foot_ids if f in chain]
+        if len(owner) != 1:
+            raise ValueError(f"contact sphere {sph.names[k]!r} is not on exactly one of the "
+                             f"loaded feet {list(feet)}")
+        cols.append(foot_ids.index(owner[0]))
+    foot_grf = ca.horzcat(*[sum((F[:, k] for k, c in enumerate(cols) if c == j),
+                                ca.SX.zeros(3)) for j in range(len(feet))])
+    return foot_grf, F, P, sph.body_names
+
+
 def _split_p(p, nb, nq):
     F = ca.reshape(p[0:3 * nb], 3, nb)
     P = ca.reshape(p[3 * nb:6 * nb], 3, nb)
@@ -186,29 +229,47 @@ def _split_p(p, nb, nq):
 
 def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
           options: MTGOptions = MTGOptions(smooth_fv=True), mesh_intervals=None,
-          reserve_weight=None) -> Problem:
+          reserve_weight=None, grf="prescribed", grf_weight=GRF_WEIGHT) -> Problem:
     """The tracking Problem (``kind`` "TD" or "MTG").
 
     ``reserve_weight`` (MTG only; not in the thesis, whose MTG problem has no reserve):
     add a reserve torque per joint (|tau_r| <= 500 N m) to the MTG torques, penalised by
     ``reserve_weight * sum tau_r^2`` in the cost.
+
+    ``grf``: ``"prescribed"`` (the thesis: the measured GRF are loads of the inverse
+    dynamics) or ``"contact"``: the model's contact spheres push on it through the
+    smooth contact law (:mod:`mtg_envs.contact`, the env's), the pelvis residuals are
+    still zero, and the measured GRF are tracked instead, ``grf_weight * sum (100
+    (F - F_exp) / BW)^2`` over each foot's fore-aft and vertical force (% body weight).
     """
+    checks.choice("grf", grf, ("prescribed", "contact"))
     nq = model.nv
     nb = len(data.bodies)
-    ID = inverse_dynamics(model, data.bodies)
     nj = len(data.joint_dofs)
     q, v, qdd = ca.SX.sym("q", nq), ca.SX.sym("v", nq), ca.SX.sym("qdd", nq)
     p = ca.SX.sym("p", 9 * nb + nq + nj)
     F, P, T, q_exp, tau_exp = _split_p(p, nb, nq)
-    tau_id = ID(q, v, qdd, F, P, T)
+    outputs = {}
+    if grf == "prescribed":
+        tau_id = inverse_dynamics(model, data.bodies)(q, v, qdd, F, P, T)
+        L_grf = 0
+    else:
+        foot_grf, F_c, P_c, bodies = contact_loads(model, data.bodies, q, v)
+        tau_id = inverse_dynamics(model, bodies)(q, v, qdd, F_c, P_c, ca.SX.zeros(F_c.shape))
+        dgrf = (foot_grf - F)[[0, 2], :] * (100.0 / body_weight(model))
+        L_grf = grf_weight * ca.sumsqr(dgrf)
     pelvis = [i for i in range(nq) if i not in data.joint_dofs]
-    # coordinate errors in the thesis' units: degrees, over q0..q7 (Table 2)
-    dq = (q - q_exp) * ca.DM(data.q_scale)
+    # coordinate errors in the thesis' units: degrees, over q0..q7 (Table 2); with
+    # contact the pelvis translations are free to drift (nothing prescribes them), so
+    # they are tracked too, in cm (1 cm costs what 1 deg does)
+    q_scale = data.q_scale.copy()
+    if grf == "contact":
+        q_scale[[data.names.index(n) for n in ("pelvis_tx", "pelvis_ty")]] = 100.0
+    dq = (q - q_exp) * ca.DM(q_scale)
     tau = ca.SX.sym("tau", nj)  # joint torques, a control of both models (Tables 4, 5)
     dtau = tau - tau_exp
     # f_residual = 0 and tau = tau_IDA
     g_id = ca.vertcat(tau_id[pelvis], tau_id[data.joint_dofs.tolist()] - tau)
-    outputs = {}
     if kind == "TD":
         x, u = ca.vertcat(q, v), ca.vertcat(qdd, tau)
         xdot = ca.vertcat(v, qdd)
@@ -237,6 +298,9 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         outputs["mtg"] = ca.Function("mtg", [x, u, p], [tau_mtg])
     else:
         raise ValueError(f"kind must be 'TD' or 'MTG', got {kind!r}")
+    L = L + L_grf
+    if grf == "contact":
+        outputs["grf"] = ca.Function("grf", [x, u, p], [ca.vec(foot_grf)])
     outputs["tau"] = ca.Function("tau", [x, u, p], [tau])
     f = ca.Function("f", [x, u, p], [xdot])
     gf = ca.Function("g", [x, u, p], [g])
@@ -308,11 +372,12 @@ def _activation_guess(data, options, q=None, qdot=None, tau=None):
     return np.clip(out, 0.01, 1.0)  # a small floor keeps every MTG's gradient alive
 
 
-def _warm_start_from_td(problem, data, model, cycle, options, scheme, mesh_intervals):
+def _warm_start_from_td(problem, data, model, cycle, options, scheme, mesh_intervals,
+                        grf="prescribed", grf_weight=GRF_WEIGHT):
     """Initial guess of an MTG problem: the TD optimum (dynamically consistent) and the
     activations that reproduce its torques; measured to cut IPOPT's iterations by half."""
     td = track(cycle, model, "TD", scheme=scheme, mesh_intervals=mesh_intervals,
-               warm_start=False).solution
+               warm_start=False, grf=grf, grf_weight=grf_weight).solution
     if not td.success:
         return  # keep the data guess
     nq = model.nv
@@ -330,8 +395,12 @@ def _warm_start_from_td(problem, data, model, cycle, options, scheme, mesh_inter
 
 def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping=False,
           scheme="trapezoidal", mesh_intervals=None, warm_start=True, reserve_weight=None,
-          weights=None, mtg_params=HAT2D, **solver_kwargs) -> TrackingResult:
+          weights=None, mtg_params=HAT2D, grf="prescribed", grf_weight=GRF_WEIGHT,
+          **solver_kwargs) -> TrackingResult:
     """Solve one tracking study and compute its RMSE against the experiment.
+
+    ``grf``: ``"prescribed"`` (measured GRF as loads, the thesis) or ``"contact"`` (the
+    smooth contact model, GRF tracked with ``grf_weight``; see :func:`build`).
 
     ``weights`` overrides the cost weights: ``(w_q, w_tau, w_qddot)`` for TD (default
     Table 4, :data:`TD_WEIGHTS`), ``(w1, w2, w3, w4)`` for MTG (default Table 6's ``cost``).
@@ -364,9 +433,12 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
     if weights is None and kind == "MTG":
         weights = COST_FUNCTIONS[cost]
-    problem = build(data, model, kind, weights, opts, mesh_intervals, reserve_weight)
+    checks.number("grf_weight", grf_weight, low=0)
+    problem = build(data, model, kind, weights, opts, mesh_intervals, reserve_weight, grf,
+                    grf_weight)
     if kind == "MTG" and warm_start:
-        _warm_start_from_td(problem, data, model, cycle, opts, scheme, mesh_intervals)
+        _warm_start_from_td(problem, data, model, cycle, opts, scheme, mesh_intervals, grf,
+                            grf_weight)
     sol = solve(problem, scheme=scheme, **solver_kwargs)
     t = sol.t  # every point of the solution
     nq = model.nv
@@ -389,6 +461,13 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     if kind == "MTG":
         res.mtg_torques = sol.extra["mtg"]
         res.activations = sol.x[:, 2 * nq:]
+    if grf == "contact":
+        nb = len(data.bodies)
+        res.grf = sol.extra["grf"].reshape(len(t), nb, 3)
+        res.grf_exp = np.array([data.interp(data.loads, si).reshape(nb, 9)[:, :3] for si in t / data.T])
+        err = 100.0 * rmse(res.grf, res.grf_exp) / body_weight(model)   # (nb, 3)
+        res.grf_rmse_bw = {f"{b}_{axis}": float(err[i, c]) for i, b in enumerate(data.bodies)
+                           for c, axis in ((0, "x"), (2, "z"))}
     return res
 
 

@@ -68,13 +68,13 @@
             <body name="calcn_r" pos="-0.0543288 -0.0467315 0.00882272" quat="1 0 0 0">
               <inertial pos="0.102708 0.0308124 0" mass="1.207350269" fullinertia="0.00142646 0.00397371 0.00417749 0 0 0"/>
               <geom class="bone" type="capsule" fromto="0 0 0 0.183642 -0.00205416 0.00110925"/>
-              <geom name="heel_r" class="contact" type="sphere" size="0.03" pos="0.02 -0.027 0"/>
-              <site name="heel_r" pos="0.02 -0.027 0" size="0.005" group="3"/>
+              <geom name="heel_r" class="contact" type="sphere" size="0.03" pos="0.02 -0.015 0"/>
+              <site name="heel_r" type="sphere" size="0.03" pos="0.02 -0.027 0" group="3"/>
               <body name="toes_r" pos="0.183642 -0.00205416 0.00110925" quat="1 0 0 0">
                 <inertial pos="0.035537 0.00616248 -0.0179739" mass="0.2092096545" fullinertia="0.00010189 0.00020378 0.00010189 0 0 0"/>
                 <geom class="bone" type="capsule" size="0.02" fromto="0 0 0 0.071074 0.01232496 -0.0359478"/>
-                <geom name="toe_r" class="contact" type="sphere" size="0.02" pos="0.05 -0.034 0"/>
-                <site name="toe_r" pos="0.05 -0.034 0" size="0.005" group="3"/>
+                <geom name="toe_r" class="contact" type="sphere" size="0.02" pos="0.05 -0.02 0"/>
+                <site name="toe_r" type="sphere" size="0.02" pos="0.05 -0.034 0" group="3"/>
               </body>
             </body>
           </body>
@@ -95,13 +95,13 @@
             <body name="calcn_l" pos="-0.0543288 -0.0467315 -0.00882272" quat="1 0 0 0">
               <inertial pos="0.102708 0.0308124 0" mass="1.207350269" fullinertia="0.00142646 0.00397371 0.00417749 0 0 0"/>
               <geom class="bone" type="capsule" fromto="0 0 0 0.183642 -0.00205416 -0.00110925"/>
-              <geom name="heel_l" class="contact" type="sphere" size="0.03" pos="0.02 -0.027 0"/>
-              <site name="heel_l" pos="0.02 -0.027 0" size="0.005" group="3"/>
+              <geom name="heel_l" class="contact" type="sphere" size="0.03" pos="0.02 -0.015 0"/>
+              <site name="heel_l" type="sphere" size="0.03" pos="0.02 -0.027 0" group="3"/>
               <body name="toes_l" pos="0.183642 -0.00205416 -0.00110925" quat="1 0 0 0">
                 <inertial pos="0.035537 0.00616248 0.0179739" mass="0.2092096545" fullinertia="0.00010189 0.00020378 0.00010189 0 0 0"/>
                 <geom class="bone" type="capsule" size="0.02" fromto="0 0 0 0.071074 0.01232496 0.0359478"/>
-                <geom name="toe_l" class="contact" type="sphere" size="0.02" pos="0.05 -0.034 0"/>
-                <site name="toe_l" pos="0.05 -0.034 0" size="0.005" group="3"/>
+                <geom name="toe_l" class="contact" type="sphere" size="0.02" pos="0.05 -0.02 0"/>
+                <site name="toe_l" type="sphere" size="0.02" pos="0.05 -0.034 0" group="3"/>
               </body>
             </body>
           </body>

@@ -3,7 +3,8 @@
 ``demo``: the pendulum demonstration; ``reproduce``: the thesis' optimal control
 studies; ``bench``: env throughput; ``convergence``: timestep convergence of the MTG
 envs; ``data fetch``/``data path``: the subject01 example data; ``convert-osim``: .osim
--> MJCF; ``gait-id``: our inverse dynamics of the HAT model against OpenSim's on
+-> MJCF; ``track-contact``: tracking with the
+smooth contact model beside prescribed GRF; ``gait-id``: our inverse dynamics of the HAT model against OpenSim's on
 subject01; ``render``: GIFs of a gait env's reference motion and of a policy's rollout;
 ``train`` / ``evaluate``: stable-baselines3 agents and their comparison with the OCP;
 ``fit-mtg``: subject-specific MTG parameters, cross-validated by tracking.
@@ -115,6 +116,19 @@ def _main(argv=None) -> int:
     gid.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"),
                      help="a time window, s (None: the first right gait cycle, or the "
                           "whole trial if it holds none)")
+    tc = sub.add_parser("track-contact", help="tracking OCP with the smooth contact model "
+                        "beside prescribed GRF (TD, MTG, MTG with a fitted table): "
+                        "results.json, tables.md")
+    tc.add_argument("--out", default="out/track_contact", help="output folder")
+    tc.add_argument("--models", nargs="+", default=["TD", "MTG"], metavar="MODEL",
+                    help="TD, MTG (Table 3), MTG-fitted (needs --fitted-table)")
+    tc.add_argument("--windows", nargs="+", default=["thesis", "cycle"], metavar="WINDOW",
+                    help="thesis (80 %% of the right gait cycle), cycle (the full cycle)")
+    tc.add_argument("--scheme", default="trapezoidal",
+                    choices=["trapezoidal", "hermite-simpson", "radau"], help="collocation")
+    tc.add_argument("--fitted-table", default=None,
+                    help="MTG table for MTG-fitted (mtg-envs fit-mtg writes "
+                         "out/fit_mtg/tables/hat2d-outside-cycle.json)")
     fit = sub.add_parser("fit-mtg", help="subject-specific MTG parameters from subject01's ID "
                          "torques, cross-validated by MTG tracking beside Table 3 and TD")
     fit.add_argument("--out", default="out/fit_mtg", help="output folder")
@@ -265,6 +279,27 @@ def _main(argv=None) -> int:
             raise UserError(f"--a-max must be in (0, 1], got {args.a_max}")
         run_fit_mtg(args.out, splits=tuple(dict.fromkeys(args.split)), a_max=args.a_max,
                     track_window=not args.no_track)
+    elif args.command == "track-contact":
+        from .jobs.contact_track import MODELS, WINDOWS, run_contact_tracking
+
+        for name, given, known in (("--models", args.models, MODELS),
+                                   ("--windows", args.windows, tuple(WINDOWS))):
+            bad = [g for g in given if g not in known]
+            if bad:
+                raise UserError(f"unknown {name} {bad[0]!r}; choose from {', '.join(known)}")
+        if "MTG-fitted" in args.models:
+            if not args.fitted_table:
+                raise UserError("--models MTG-fitted needs --fitted-table (run "
+                                "`mtg-envs fit-mtg` first: it writes "
+                                "out/fit_mtg/tables/hat2d-outside-cycle.json)")
+            if not os.path.isfile(args.fitted_table):
+                raise UserError(f"{args.fitted_table}: no such file (run `mtg-envs fit-mtg`)")
+        from .data import subject01_trial
+
+        subject01_trial()  # the data are there, before any solve
+        run_contact_tracking(args.out, tuple(dict.fromkeys(args.models)),
+                             tuple(dict.fromkeys(args.windows)), args.scheme,
+                             args.fitted_table)
     elif args.command == "gait-id":
         from .jobs.gait_report import run_gait_id
 

@@ -126,13 +126,16 @@ def test_env_and_casadi_dynamics_agree_on_contact_forces_and_accelerations(subje
 def test_the_mjcf_declares_spheres_sites_and_parameters():
     m = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
     sph = read_spheres(m)
+    # MuJoCo's contact geoms keep their placement (contact="mujoco" is the -v0 dynamics)
+    np.testing.assert_allclose(m.geom_pos[m.geom("heel_r").id], [0.02, -0.015, 0])
+    np.testing.assert_allclose(sph.centres[0], [0.02, -0.027, 0])
     assert sph.names == ("heel_r", "toe_r", "heel_l", "toe_l")
     assert sph.params == ContactParameters()  # Moco's 2D walking values, from the MJCF
     np.testing.assert_allclose(sph.radii, [0.03, 0.02, 0.03, 0.02])
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda s: s.replace('<site name="heel_r" pos="0.02', '<site name="heel_r" pos="0.03'),
+    (lambda s: s.replace('<site name="heel_r" type="sphere"', '<site name="heel_r" type="box"'),
      "needs a <site"),
     (lambda s: s.replace('name="smooth_contact_dissipation" data="2"',
                          'name="smooth_contact_dissipation" data="-2"'), "dissipation"),
@@ -175,3 +178,28 @@ def test_smooth_contact_converges_at_the_default_timestep(subject01):
     assert result.rms_error(coarse).max() < 0.5, table
     assert result.peak_ratio(coarse).max() < 1.3, table
     assert result.rms_error(fine).max() < result.rms_error(coarse).max() / 2.5, table
+
+
+def test_the_contact_tracking_optimum_obeys_the_envs_dynamics(subject01):
+    """The OCP with grf='contact' and the env with contact='smooth' are one problem: at
+    every point of the optimum, the env's accelerations under the optimum's torques are the
+    optimum's (measured on the full cycle: 3e-8 relative, IPOPT's tolerance)."""
+    from mtg_envs.data import subject01_trial
+    from mtg_envs.ocp.tracking import track
+
+    env = gym.make("mtg_envs/GaitTrackTorque-v0").unwrapped  # contact="smooth", the default
+    m, d = env.model, env.data
+    res = track(subject01_trial().gait_cycle("calcn_r", fraction=0.8), m, "TD", grf="contact")
+    assert res.success and res.grf_rmse_bw is not None
+    assert res.summary()["max_path_residual"] < 1e-4  # pelvis residuals zero: no help
+    motors = [m.actuator(f"{j}_motor").id for j in res.joint_names]
+    nv = m.nv
+    for i in range(len(res.time)):
+        d.qpos[:], d.qvel[:] = res.solution.x[i, :nv], res.solution.x[i, nv:2 * nv]
+        d.ctrl[:] = 0
+        d.ctrl[motors] = res.tau[i]
+        env.contact.apply()
+        mujoco.mj_forward(m, d)
+        qdd = res.solution.u[i, :nv]
+        assert np.abs(d.qacc - qdd).max() < 1e-6 * max(1.0, np.abs(qdd).max())
+    env.close()

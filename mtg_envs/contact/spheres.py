@@ -7,9 +7,10 @@ The MJCF is the model: it names the spheres and holds the law's parameters in
     <numeric name="smooth_contact_stiffness" data="3067776"/>   (one per parameter of
                                                                  ContactParameters)
 
-Each name is a sphere ``<geom>`` (its radius and position in its body) and a ``<site>``
-at the same place (the point MuJoCo applies the force through, see
-:mod:`.actuation`). The floor is the plane ``z = 0`` with normal ``+z``.
+Each name is a sphere ``<site>`` (its radius and centre in its body; MuJoCo applies the
+force through it, see :mod:`.actuation`). A ``<geom>`` of the same name, if any, is the
+sphere of MuJoCo's own contact (``contact="mujoco"``), which the smooth contact switches
+off. The floor is the plane ``z = 0`` with normal ``+z``.
 
 :func:`contact_function` composes the sphere kinematics
 (:func:`~mtg_envs.dynamics.kinematics.point_kinematics`) with the law
@@ -74,18 +75,13 @@ def read_spheres(model: mujoco.MjModel) -> ContactSpheres:
         raise ValueError(f"<text name=\"{SPHERES_TEXT}\"> names no sphere")
     bodies, centres, radii = [], [], []
     for n in names:
-        gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n)
-        if gid < 0 or int(model.geom_type[gid]) != int(mujoco.mjtGeom.mjGEOM_SPHERE):
-            raise ValueError(f"contact sphere {n!r} must be a sphere <geom name={n!r}> in the "
-                             "MJCF")
         sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
-        if sid < 0 or model.site_bodyid[sid] != model.geom_bodyid[gid] \
-                or not np.allclose(model.site_pos[sid], model.geom_pos[gid]):
-            raise ValueError(f"contact sphere {n!r} needs a <site name={n!r}> at its centre, in "
-                             "its body")
-        bodies.append(int(model.geom_bodyid[gid]))
-        centres.append(model.geom_pos[gid].copy())
-        radii.append(float(model.geom_size[gid, 0]))
+        if sid < 0 or int(model.site_type[sid]) != int(mujoco.mjtGeom.mjGEOM_SPHERE):
+            raise ValueError(f"contact sphere {n!r} needs a <site name={n!r} type=\"sphere\" "
+                             "size=\"<radius>\"> at its centre, in its body")
+        bodies.append(int(model.site_bodyid[sid]))
+        centres.append(model.site_pos[sid].copy())
+        radii.append(float(model.site_size[sid, 0]))
     values = {}
     for field in ContactParameters.__dataclass_fields__:
         nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, PARAM_PREFIX + field)

@@ -77,8 +77,9 @@ class MTGMujocoEnv(MujocoEnv):
         from ..contact import ContactActuation, read_spheres
 
         for name in read_spheres(self.model).names:  # MuJoCo's own contact off for them
-            self.model.geom_contype[self.model.geom(name).id] = 0
-            self.model.geom_conaffinity[self.model.geom(name).id] = 0
+            gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
+            if gid >= 0:
+                self.model.geom_contype[gid] = self.model.geom_conaffinity[gid] = 0
         act = ContactActuation(self.model, "casadi" if mtg_backend == "numpy" else "auto")
         act.bind(self.data)
         return act

@@ -47,10 +47,15 @@ KNEE_FIT_RANGE = (-1.25, 0.05)
 
 @dataclass(frozen=True)
 class ContactSphere:
+    """A foot sphere: ``pos`` (m, body frame, OpenSim axes) is the smooth contact law's
+    sphere (a sphere site); ``geom_pos`` that of the geom MuJoCo's own contact uses
+    (default ``pos``)."""
+
     body: str
-    pos: tuple   # m, in the body frame (OpenSim axes)
+    pos: tuple
     radius: float
     name: str
+    geom_pos: tuple | None = None
 
 
 def default_contacts(side):
@@ -62,9 +67,13 @@ def default_contacts(side):
     the floor in subject01's loaded stance) minimise the vertical GRF error of the law
     at subject01's IK kinematics over its right gait cycle (a grid search of 2 mm steps;
     25 % body weight RMS there, which the tracking then brings down by moving).
+    The geoms of MuJoCo's own (stiffer) contact keep the earlier placement, whose lowest
+    points lie within about 2 mm of the floor in loaded stance (``contact="mujoco"``).
     """
-    return (ContactSphere(f"calcn_{side}", (0.02, -0.027, 0.0), 0.03, f"heel_{side}"),
-            ContactSphere(f"toes_{side}", (0.05, -0.034, 0.0), 0.02, f"toe_{side}"))
+    return (ContactSphere(f"calcn_{side}", (0.02, -0.027, 0.0), 0.03, f"heel_{side}",
+                          (0.02, -0.015, 0.0)),
+            ContactSphere(f"toes_{side}", (0.05, -0.034, 0.0), 0.02, f"toe_{side}",
+                          (0.05, -0.02, 0.0)))
 
 
 def _quat(R):
@@ -297,9 +306,10 @@ class _Writer:
         for s in self.contacts:
             if s.body == body:
                 out.append(f'{pad}<geom name="{s.name}" class="contact" type="sphere" '
-                           f'size="{s.radius}" pos="{_v(s.pos)}"/>')
-                # the point the smooth contact's actuators act through (mtg_envs.contact)
-                out.append(f'{pad}<site name="{s.name}" pos="{_v(s.pos)}" size="0.005" group="3"/>')
+                           f'size="{s.radius}" pos="{_v(s.geom_pos or s.pos)}"/>')
+                # the smooth contact law's sphere, its actuators' site (mtg_envs.contact)
+                out.append(f'{pad}<site name="{s.name}" type="sphere" size="{s.radius}" '
+                           f'pos="{_v(s.pos)}" group="3"/>')
         return out
 
 

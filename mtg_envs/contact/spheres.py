@@ -48,10 +48,6 @@ class ContactSpheres:
     def n(self) -> int:
         return len(self.names)
 
-    @property
-    def loaded_bodies(self) -> tuple:
-        """The distinct bodies carrying spheres, in first-seen order (the RNEA's loads)."""
-        return tuple(dict.fromkeys(self.body_names))
 
 
 def has_smooth_contact(model: mujoco.MjModel) -> bool:

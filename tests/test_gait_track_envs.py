@@ -232,21 +232,58 @@ def test_the_env_truncates_itself_and_reports_the_episode():
 
 def test_overground_is_told_from_the_pelvis_not_the_feet():
     """The same cycle moved forwards at 1.2 m/s (overground walking) gets no belt."""
-    from dataclasses import replace
-
     from mtg_envs.envs.reference import CyclicReference
 
     env = make(reset_noise_scale=0.0)
     cycle = env.cycle
-    q = cycle.q.copy()
-    k = cycle.column("pelvis_tx")
-    t = cycle.time - cycle.time[0]
-    q[:, k] += 1.2 * t
-    qdot = cycle.qdot.copy()
-    qdot[:, k] += 1.2
-    ref = CyclicReference(replace(cycle, q=q, qdot=qdot), env.model, env.dt)
+    ref = CyclicReference(cycle.in_belt_frame(-1.2), env.model, env.dt)
     assert ref.overground and ref.ground_speed == 0.0
     assert not env.ref.overground and env.ref.ground_speed > 0.9  # subject01: treadmill
+
+
+def test_belt_frame_keeps_the_stance_foot_still_and_is_the_envs():
+    """In the belt frame of belt_speed the loaded foot stands still (the OCP's floor), at
+    the speed the env's reference uses; the change of frame moves pelvis_tx and the
+    centres of pressure alike and nothing else."""
+    import mujoco
+
+    from mtg_envs.dynamics.belt import belt_speed
+
+    env = make(reset_noise_scale=0.0)
+    cycle = env.cycle
+    v = belt_speed(cycle, env.model)
+    assert v == pytest.approx(env.ref.ground_speed, abs=0.02)
+    moved = cycle.in_belt_frame(v)
+    k = cycle.column("pelvis_tx")
+    t = cycle.time - cycle.time[0]
+    np.testing.assert_allclose(moved.q[:, k] - cycle.q[:, k], v * t, atol=1e-12)
+    np.testing.assert_allclose(moved.qdot[:, k] - cycle.qdot[:, k], v, atol=1e-12)
+    others = [i for i in range(len(cycle.coordinate_names)) if i != k]
+    np.testing.assert_array_equal(moved.q[:, others], cycle.q[:, others])
+    for b, ld in cycle.loads.items():
+        np.testing.assert_allclose(moved.loads[b].point[:, 0] - ld.point[:, 0], v * t, atol=1e-12)
+        np.testing.assert_array_equal(moved.loads[b].force, ld.force)
+    assert belt_speed(moved, env.model) == 0.0  # its pelvis now travels: overground
+    # the loaded right heel's fore-aft speed in the belt frame
+    from mtg_envs.dynamics.trial_id import dof_order, in_model_coordinates
+
+    mc = in_model_coordinates(moved, env.model)
+    cols = dof_order(mc, env.model)
+    data = mujoco.MjData(env.model)
+    bid = env.model.body("calcn_r").id
+    x = []
+    for qi in mc.q[:, cols]:
+        data.qpos[:] = qi
+        mujoco.mj_kinematics(env.model, data)
+        x.append(data.xpos[bid, 0])
+    vx = np.gradient(np.array(x), t)
+    loaded = mc.loads["calcn_r"].force[:, 1] > 200
+    assert np.median(np.abs(vx[loaded])) < 0.1  # against about 1.1 m/s on the belt
+    with pytest.raises(ValueError, match="pelvis_tx"):
+        from dataclasses import replace
+
+        replace(cycle, coordinate_names=tuple("c%d" % i for i in range(len(others) + 1))) \
+            .in_belt_frame(1.0)
 
 
 def test_a_window_without_a_full_cycle_is_a_one_pass_reference():

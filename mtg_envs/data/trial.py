@@ -151,6 +151,29 @@ class GaitTrial:
                    qdot=qdot, qddot=qddot, loads=loads, id_torques=id_torques, events=events,
                    threshold=threshold)
 
+    def in_belt_frame(self, speed: float) -> "GaitTrial":
+        """The trial seen from a treadmill's belt running backwards at ``speed`` m/s:
+        ``pelvis_tx`` and the loads' points move on by ``speed (t - t0)`` (their x, the
+        ground frame's forward axis) and ``pelvis_tx``'s velocity by ``speed``. A Galilean
+        change of frame: angles, forces, ID torques unchanged. The belt's speed of a trial:
+        :func:`mtg_envs.dynamics.belt.belt_speed`."""
+        if "pelvis_tx" not in self.coordinate_names:
+            raise ValueError("the belt frame moves pelvis_tx; the trial has no such coordinate")
+        if speed == 0.0:
+            return self
+        k = self.coordinate_names.index("pelvis_tx")
+        shift = float(speed) * (self.time - self.time[0])
+        q, qdot = self.q.copy(), self.qdot.copy()
+        q[:, k] += shift
+        qdot[:, k] += float(speed)
+        loads = {}
+        for b, ld in self.loads.items():
+            point = ld.point.copy()
+            point[:, 0] += shift
+            loads[b] = FootLoad(b, ld.force, point, ld.torque)
+        return replace(self, name=f"{self.name} (belt frame, {speed:.3f} m/s)", q=q,
+                       qdot=qdot, loads=loads)
+
     # --- selection -----------------------------------------------------------------
     def window(self, start: float, end: float) -> "GaitTrial":
         """The frames with ``start <= t <= end`` (derivatives from the whole trial)."""

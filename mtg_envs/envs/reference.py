@@ -8,15 +8,9 @@ pose (a real trial is not exactly periodic) appears as a step at each wrap. Any 
 window (``cyclic=False``: half a cycle, a stretch without a full cycle) is played once:
 :meth:`ended` tells when it is over.
 
-Treadmill trials: subject01 walks on a treadmill (its pelvis_tx stays near 0.6 m while
-the loaded foot moves backwards at about 1.1 m/s). On MuJoCo's static floor the
-reference must be expressed in the belt's frame, ``x' = x + v t``: a Galilean change
-of frame, which leaves the joint angles, the GRF and the ID torques unchanged and
-keeps the stance foot still. ``ground_speed="auto"`` decides from the pelvis: a trial
-whose pelvis travels at more than :data:`OVERGROUND_SPEED` (0.3 m/s) on average is
-overground and left as it is; otherwise it is treadmill walking and ``v`` is minus the
-median fore-aft velocity of the feet while they carry more than ``load`` N. (A
-threshold on the feet's velocity alone gave overground trials a small spurious belt.)
+Treadmill trials (subject01) are played in the belt's frame, ``x' = x + v t``, with
+the belt speed of :func:`mtg_envs.dynamics.belt.belt_speed` (``ground_speed="auto"``;
+0 for overground walking), the speed the contact-tracking OCP uses too.
 """
 
 from __future__ import annotations
@@ -25,10 +19,8 @@ import mujoco
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
+from ..dynamics.belt import belt_speed
 from ..dynamics.trial_id import check_in_joint_ranges, dof_order, in_model_coordinates
-
-#: Mean pelvis speed (m/s) above which a trial is overground walking, not treadmill.
-OVERGROUND_SPEED = 0.3
 
 
 class CyclicReference:
@@ -70,12 +62,8 @@ class CyclicReference:
             self.feet[i] = data.xpos[ids]
         self.foot_ids = np.array(ids)
         if ground_speed == "auto":
-            pelvis_speed = (self.q[-1, tx] - self.q[0, tx]) / max(grid[-1], 1e-9)
-            self.overground = abs(pelvis_speed) > OVERGROUND_SPEED
-            ground_speed = 0.0 if self.overground else \
-                self._belt_speed(cycle, t, grid, feet, load, dt)
-        else:
-            self.overground = float(ground_speed) == 0.0
+            ground_speed = belt_speed(cycle, model, grid, feet, load)
+        self.overground = float(ground_speed) == 0.0
         self.ground_speed = float(ground_speed)
         # to the belt frame: x' = x + v t
         self.q[:, tx] += self.ground_speed * grid
@@ -83,16 +71,6 @@ class CyclicReference:
         self.feet[:, :, 0] += self.ground_speed * grid[:, None]
         self.advance = (float(q(self.period)[tx] - q(0.0)[tx]) + self.ground_speed * self.period
                         if self.cyclic else 0.0)
-
-    def _belt_speed(self, cycle, t, grid, feet, load, dt):
-        v = []
-        for k, body in enumerate(feet):
-            if body not in cycle.loads:
-                continue
-            fy = np.interp(grid, t, cycle.loads[body].force[:, 1])
-            vx = np.gradient(self.feet[:, k, 0], dt)
-            v.extend(vx[fy > load])
-        return -float(np.median(v)) if v else 0.0
 
     def index(self, step: int) -> tuple[int, int]:
         """(frame within the cycle, number of completed cycles) of an absolute step; a

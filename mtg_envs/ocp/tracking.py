@@ -49,6 +49,7 @@ import mujoco
 import numpy as np
 
 from ..dynamics import inverse_dynamics
+from ..dynamics.belt import belt_speed
 from ..dynamics.trial_id import check_in_joint_ranges, dof_order, in_model_coordinates, rmse
 from ..models.osim_to_mjcf import R_WORLD
 from ..mtg import HAT2D, MTGOptions, activations_for, expand, joint_torques
@@ -107,6 +108,7 @@ class TrackingResult:
     grf: np.ndarray | None = None       # with contact: (points, feet, 3) model GRF, N
     grf_exp: np.ndarray | None = None   # the measured GRF at the same points
     grf_rmse_bw: dict | None = None     # per foot and axis (x, z), % body weight
+    ground_speed: float = 0.0           # with contact: the belt's speed of a treadmill trial, m/s
 
     @property
     def success(self) -> bool:
@@ -429,6 +431,10 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     from ..mtg import load_table
 
     mtg_params = load_table(mtg_params)
+    belt = 0.0
+    if grf == "contact":  # the floor is static: a treadmill trial goes to the belt's frame
+        belt = belt_speed(cycle, model)
+        cycle = cycle.in_belt_frame(belt)
     data = TrackingData(cycle, model, mtg_params)
     opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
     if weights is None and kind == "MTG":
@@ -466,6 +472,7 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
         res.grf = sol.extra["grf"].reshape(len(t), nb, 3)
         res.grf_exp = np.array([data.interp(data.loads, si).reshape(nb, 9)[:, :3] for si in t / data.T])
         err = 100.0 * rmse(res.grf, res.grf_exp) / body_weight(model)   # (nb, 3)
+        res.ground_speed = belt
         res.grf_rmse_bw = {f"{b}_{axis}": float(err[i, c]) for i, b in enumerate(data.bodies)
                            for c, axis in ((0, "x"), (2, "z"))}
     return res

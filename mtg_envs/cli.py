@@ -3,9 +3,9 @@
 ``demo``: the pendulum demonstration; ``reproduce``: the thesis' optimal control
 studies; ``bench``: env throughput; ``convergence``: timestep convergence of the MTG
 envs; ``data fetch``/``data path``: the subject01 example data; ``convert-osim``: .osim
--> MJCF; ``track-contact``: tracking with the
-smooth contact model beside prescribed GRF; ``gait-id``: our inverse dynamics of the HAT model against OpenSim's on
-subject01; ``render``: GIFs of a gait env's reference motion and of a policy's rollout;
+-> MJCF; ``track-contact``: tracking with the smooth contact model beside prescribed
+GRF; ``predict-gait``: predictive walking with it; ``gait-id``: our inverse dynamics of
+the HAT model against OpenSim's on subject01; ``render``: GIFs of a gait env's reference motion and of a policy's rollout;
 ``train`` / ``evaluate``: stable-baselines3 agents and their comparison with the OCP;
 ``fit-mtg``: subject-specific MTG parameters, cross-validated by tracking.
 """
@@ -129,6 +129,21 @@ def _main(argv=None) -> int:
     tc.add_argument("--fitted-table", default=None,
                     help="MTG table for MTG-fitted (mtg-envs fit-mtg writes "
                          "out/fit_mtg/tables/hat2d-outside-cycle.json)")
+    pg = sub.add_parser("predict-gait", help="predictive walking (half cycle, mirrored; "
+                        "smooth contact; effort cost) compared with subject01's cycle: "
+                        "results.json, prediction.sto, prediction.png")
+    pg.add_argument("--model", default="TD", help="TD, MTG (Table 3), MTG-fitted (needs "
+                    "--fitted-table)")
+    pg.add_argument("--out", default="out/predict_gait", help="output folder")
+    pg.add_argument("--fitted-table", default=None,
+                    help="MTG table for MTG-fitted (mtg-envs fit-mtg writes "
+                         "out/fit_mtg/tables/hat2d-outside-cycle.json)")
+    pg.add_argument("--speed", type=float, default=None,
+                    help="average speed, m/s (None: subject01's, 1.12)")
+    pg.add_argument("--duration", nargs=2, type=float, default=None, metavar=("MIN", "MAX"),
+                    help="bounds of the half cycle's duration, s (default 0.4 0.7)")
+    pg.add_argument("--intervals", type=int, default=None,
+                    help="mesh intervals of the half cycle (default 50, as Moco's example)")
     fit = sub.add_parser("fit-mtg", help="subject-specific MTG parameters from subject01's ID "
                          "torques, cross-validated by MTG tracking beside Table 3 and TD")
     fit.add_argument("--out", default="out/fit_mtg", help="output folder")
@@ -279,6 +294,30 @@ def _main(argv=None) -> int:
             raise UserError(f"--a-max must be in (0, 1], got {args.a_max}")
         run_fit_mtg(args.out, splits=tuple(dict.fromkeys(args.split)), a_max=args.a_max,
                     track_window=not args.no_track)
+    elif args.command == "predict-gait":
+        from .jobs.predict_gait import MODELS, run_predict_gait
+
+        if args.model not in MODELS:
+            raise UserError(f"unknown --model {args.model!r}; choose from {', '.join(MODELS)}")
+        if args.model == "MTG-fitted":
+            if not args.fitted_table:
+                raise UserError("--model MTG-fitted needs --fitted-table (run `mtg-envs "
+                                "fit-mtg` first: it writes "
+                                "out/fit_mtg/tables/hat2d-outside-cycle.json)")
+            if not os.path.isfile(args.fitted_table):
+                raise UserError(f"{args.fitted_table}: no such file (run `mtg-envs fit-mtg`)")
+        if args.duration is not None and not 0 < args.duration[0] < args.duration[1]:
+            raise UserError(f"--duration MIN MAX contradict each other: need 0 < MIN < MAX, "
+                            f"got {args.duration[0]:g} {args.duration[1]:g}")
+        if args.speed is not None and not 0 < args.speed <= 3.0:
+            raise UserError(f"--speed {args.speed:g} m/s is outside walking's (0, 3] m/s")
+        if args.intervals is not None and args.intervals < 10:
+            raise UserError(f"--intervals must be at least 10, got {args.intervals}")
+        from .data import subject01_trial
+
+        subject01_trial()  # the data are there, before any solve
+        run_predict_gait(args.out, args.model, args.fitted_table, args.speed,
+                         tuple(args.duration) if args.duration else None, args.intervals)
     elif args.command == "track-contact":
         from .jobs.contact_track import MODELS, WINDOWS, run_contact_tracking
 

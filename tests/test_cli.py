@@ -130,9 +130,15 @@ def test_jobs_degrade_without_matplotlib(tmp_path, monkeypatch, capsys):
     (["evaluate", "/no/such/run"], "no config.toml"),
     (["fit-mtg", "--split", "right-leg"], "unknown --split 'right-leg'"),
     (["fit-mtg", "--a-max", "0"], "--a-max must be in (0, 1]"),
+    (["predict-gait", "--model", "MTG-fitted"], "needs --fitted-table"),
+    (["predict-gait", "--model", "Hill"], "unknown --model 'Hill'"),
+    (["predict-gait", "--duration", "0.7", "0.5"], "contradict each other"),
+    (["predict-gait", "--speed", "7"], "outside walking's"),
+    (["track-contact", "--models", "TD", "MTG-fitted"], "needs --fitted-table"),
 ])
 def test_user_errors_are_one_line_before_any_work(argv, message, capsys, tmp_path):
-    assert main(argv + (["--out", str(tmp_path)] if argv[0] in ("render", "reproduce", "fit-mtg")
+    assert main(argv + (["--out", str(tmp_path)] if argv[0] in ("render", "reproduce", "fit-mtg",
+                                                       "predict-gait", "track-contact")
                        else [])) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("mtg-envs: ") and message in err[0]

@@ -22,7 +22,9 @@ Schemes (``scheme``):
   constraints are imposed there (``Solution.collocated`` is False there).
 
 The final time is fixed (mesh given in s) or free (``T`` a decision variable, the mesh
-scaled by it). Everything is built as SX and solved by IPOPT with exact second
+scaled by it). Optional boundary constraints ``b(x_0, x_T, T) = 0`` and a cost ``phi(J,
+x_0, x_T, T)`` of the integrated running cost ``J`` (predictive gait: a mirrored half
+cycle, effort per distance). Everything is built as SX and solved by IPOPT with exact second
 derivatives (MUMPS with METIS ordering); variables and constraints are laid out point by
 point, so the KKT matrix is banded. :class:`Solution` carries the solver's statistics,
 and a solve that did not converge is marked so (``success`` False, ``status`` IPOPT's message).
@@ -122,6 +124,10 @@ class Problem:
         x_guess, u_guess: callables ``s -> value``.
         T: final time (s) if fixed, or ``(T_min, T_max, T_guess)`` if free.
         x_initial, x_final: fixed boundary values (NaN = free), or None.
+        boundary: optional ``Function (x_0, x_T, T) -> values`` constrained ``== 0`` (e.g.
+            a periodic or mirrored gait); ``boundary_scale`` its typical magnitudes.
+        objective: optional ``Function (J, x_0, x_T, T) -> cost`` of the integrated
+            running cost ``J`` (e.g. effort per distance travelled); default ``J``.
         outputs: optional ``{name: Function (x, u, p) -> value}`` evaluated on the solution.
         x_scale, u_scale, g_scale: typical magnitudes of the states, controls and path
             constraints (default 1): IPOPT sees ``x / x_scale``, ``g / g_scale``, and the
@@ -144,6 +150,9 @@ class Problem:
     x_scale: np.ndarray | None = None
     u_scale: np.ndarray | None = None
     g_scale: np.ndarray | None = None
+    boundary: ca.Function | None = None
+    boundary_scale: np.ndarray | None = None
+    objective: ca.Function | None = None
 
 
 def check_problem(problem: Problem) -> None:
@@ -165,6 +174,11 @@ def check_problem(problem: Problem) -> None:
             raise ValueError(f"T_guess {t_guess:g} is outside [{t_min:g}, {t_max:g}]")
     else:
         checks.number("T (final time, s)", problem.T, low=0, low_open=True)
+    for name, fun, sizes in (("boundary", problem.boundary, (nx, nx, 1)),
+                             ("objective", problem.objective, (1, nx, nx, 1))):
+        if fun is not None and tuple(fun.size1_in(i) for i in range(fun.n_in())) != sizes:
+            raise ValueError(f"{name} must be a Function of inputs sized {sizes}, got "
+                             f"{tuple(fun.size1_in(i) for i in range(fun.n_in()))}")
     for name, fixed in (("x_initial", problem.x_initial), ("x_final", problem.x_final)):
         if fixed is None:
             continue
@@ -269,6 +283,12 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
         for i in np.flatnonzero(collocated):
             per_point[i].append(g(X[:, i], U[:, i], P[i]) * gs)
     cost = _collocate(scheme, np.asarray(problem.mesh, float), Tvar, X, F, Lv, inv_xs, per_point)
+    if problem.objective is not None:
+        cost = problem.objective(cost, X[:, 0], X[:, -1], Tvar)
+    if problem.boundary is not None:  # imposed with the last point's constraints
+        bs = 1.0 if problem.boundary_scale is None else \
+            ca.DM(1.0 / np.asarray(problem.boundary_scale, float))
+        per_point[-1].append(problem.boundary(X[:, 0], X[:, -1], Tvar) * bs)
     if scheme == "radau":  # the first node's control: extrapolated from its interval's
         e = radau_matrices()[3]
         per_point[0].append(Us[:, 0] - sum(e[j] * Us[:, 1 + j] for j in range(RADAU_DEGREE)))

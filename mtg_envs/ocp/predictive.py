@@ -1,0 +1,296 @@
+"""Predictive walking: half a gait cycle with the smooth contact and no reference motion.
+
+The problem, after OpenSim Moco's predictive ``example2DWalking`` (Moco 1.x, Dembia et
+al. 2020, PLoS Comput Biol 16:e1008493):
+
+* dynamics and path constraints: those of the contact tracking
+  (:func:`mtg_envs.ocp.tracking.build` with ``grf="contact"``): the smooth contact of
+  the MJCF's spheres, pelvis residuals zero, ``tau = ID(q, qdot, qddot, contact)``, and
+  for MTG ``tau = tau_MF + tau_ME``;
+* horizon: half a gait cycle, from a right heel strike to the left one, its duration
+  ``T`` free within ``duration_bounds``;
+* symmetry: ``x(T) = mirror(x(0))`` (left and right exchanged: joint angles, their
+  velocities, MTG activations), ``pelvis_tx(T) - pelvis_tx(0) = speed T`` (the
+  prescribed average speed) and ``pelvis_tx(0)`` fixed;
+* cost, per metre travelled: TD ``sum (tau / TAU_REF)^2``, MTG ``sum a^3`` (Moco's
+  example: excitations squared per distance), plus a small ``W_QDD sum (qddot /
+  QDD_REF)^2`` that keeps the accelerations from chattering on the mesh (MTG also
+  ``W_ADOT sum (adot / ADOT_REF)^2``); nothing of the measured motion;
+* bounds: the MJCF's joint ranges; pelvis and velocities as in the tracking, widened;
+* initial guess: the contact tracking of subject01's half cycle.
+
+The data enter only the guess and the comparison: the predicted half cycle is mirrored
+into a full cycle and compared, time-normalised, with subject01's measured right gait
+cycle (in the belt's frame: :mod:`mtg_envs.dynamics.belt`). Units: rad, m, s, N, N m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import mujoco
+import numpy as np
+
+from ..contact.spheres import has_smooth_contact
+from ..dynamics.belt import belt_speed
+from ..dynamics.trial_id import dof_order, in_model_coordinates
+from ..mtg import HAT2D, MTGOptions, load_table
+from . import checks
+from .tracking import TABLE_JOINTS, TrackingData, body_weight, build, track
+from .transcription import SCHEMES, solve
+
+TAU_REF = 100.0   # N m: a joint torque of this size costs 1
+QDD_REF = 50.0    # rad/s^2 (m/s^2)
+ADOT_REF = 10.0   # 1/s
+W_QDD = 1e-1
+W_ADOT = 1e-3
+#: Default mesh: Moco's example's 50 intervals over the half cycle.
+MESH_INTERVALS = 50
+#: Default bounds of the half cycle's duration, s (subject01: 0.61 s; Moco's example 0.4-0.6).
+DURATION_BOUNDS = (0.4, 0.7)
+#: Default widening of the measured angles' ranges into the bounds, rad (10 deg). Moco's
+#: example bounds its angles to walking ranges too (e.g. hip flexion -10 to 60 deg).
+RANGE_MARGIN = np.radians(10.0)
+
+
+def mirror_map(names) -> list:
+    """For each name, the index of its other side's name (``_r`` <-> ``_l``), or its own."""
+    def other(n):
+        return n[:-2] + ("_l" if n.endswith("_r") else "_r") if n.endswith(("_r", "_l")) else n
+    return [names.index(other(n)) if other(n) in names else k for k, n in enumerate(names)]
+
+
+@dataclass
+class PredictionResult:
+    """A predicted gait and its comparison with the measured cycle.
+
+    ``time``, ``q`` (points, nq; model order), ``grf`` (points, feet, 3; N): the full
+    predicted cycle (the half cycle and its mirror); ``q_measured``, ``grf_measured``:
+    subject01's cycle at the same fractions of the cycle.
+    """
+
+    model: str
+    success: bool
+    status: str
+    iterations: int
+    setup_s: float
+    solve_s: float
+    speed: float
+    stride_duration_s: float
+    stride_length_m: float
+    q_rmse_deg: dict
+    pelvis_tilt_rmse_deg: float
+    vgrf_peaks_bw: dict
+    measured_stride_duration_s: float
+    time: np.ndarray
+    q: np.ndarray
+    grf: np.ndarray
+    q_measured: np.ndarray
+    grf_measured: np.ndarray
+    coordinate_names: tuple
+    feet: tuple
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def mean_q_rmse_deg(self) -> float:
+        return float(np.mean(list(self.q_rmse_deg.values())))
+
+    def summary(self) -> dict:
+        """The figures of ``results.json`` (no arrays)."""
+        return {"model": self.model, "success": self.success, "status": self.status,
+                "mean_q_rmse_deg": self.mean_q_rmse_deg, "q_rmse_deg": self.q_rmse_deg,
+                "pelvis_tilt_rmse_deg": self.pelvis_tilt_rmse_deg,
+                "solve_s": self.solve_s, "setup_s": self.setup_s,
+                "iterations": self.iterations, "speed_m_s": self.speed,
+                "stride_duration_s": self.stride_duration_s,
+                "measured_stride_duration_s": self.measured_stride_duration_s,
+                "stride_length_m": self.stride_length_m, "vgrf_peaks_bw": self.vgrf_peaks_bw}
+
+
+def half_cycle(trial, body="calcn_r"):
+    """A trial's first half gait cycle: ``body``'s first heel strike to the other foot's next."""
+    other = "calcn_l" if body == "calcn_r" else "calcn_r"
+    hs = trial._heel_strikes(body)
+    if not hs:
+        raise ValueError(f"{body} has no heel strike within the coordinates")
+    later = [h for h in trial._heel_strikes(other) if h > hs[0]]
+    if not later:
+        raise ValueError(f"no {other} heel strike after {body}'s at {hs[0]:.3f} s")
+    return trial.window(hs[0], later[0])
+
+
+def check_request(model: mujoco.MjModel, kind, speed, duration_bounds, mesh_intervals, scheme):
+    """One clear error for a request the problem cannot meet, before anything is solved."""
+    checks.choice("kind", kind, ("TD", "MTG"))
+    checks.choice("scheme", scheme, SCHEMES)
+    checks.positive_int("mesh_intervals", mesh_intervals)
+    if not has_smooth_contact(model):
+        raise ValueError("predictive walking needs foot contact spheres: the model declares "
+                         "none (<custom><text name=\"smooth_contact_spheres\">; the models of "
+                         "`mtg-envs convert-osim` have them)")
+    t_min, t_max = (checks.number(n, v, low=0, low_open=True)
+                    for n, v in zip(("duration_bounds[0]", "duration_bounds[1]"),
+                                    duration_bounds))
+    if not t_min < t_max:
+        raise ValueError(f"duration bounds contradict each other: min {t_min:g} s is not "
+                         f"below max {t_max:g} s")
+    checks.number("speed", speed, low=0, low_open=True)
+    if speed > 3.0:
+        raise ValueError(f"speed {speed:g} m/s is beyond walking (the bounds allow up to "
+                         "3 m/s; running needs flight phases this problem does not have)")
+
+
+def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=None,
+            duration_bounds=DURATION_BOUNDS, mesh_intervals=MESH_INTERVALS,
+            scheme="trapezoidal", range_margin=RANGE_MARGIN, passive_and_damping=False,
+            **solver_kwargs) -> PredictionResult:
+    """Predict a symmetric walking cycle; compare it with ``trial``'s right gait cycle.
+
+    ``speed`` (m/s): the average speed over the floor; default the trial's own (its belt
+    speed plus its pelvis' mean speed). ``trial`` gives the guess (the contact tracking
+    of its first right half cycle) and the measured cycle; not the cost.
+    """
+    check_request(model, kind, 1.0 if speed is None else speed, duration_bounds,
+                  mesh_intervals, scheme)
+    mtg_params = load_table(mtg_params)
+    half = half_cycle(trial)
+    cycle = trial.gait_cycle("calcn_r")
+    v_belt = belt_speed(cycle, model)
+    measured = in_model_coordinates(cycle.in_belt_frame(v_belt), model)
+    names = [model.joint(j).name for j in range(model.njnt)]
+    tx = names.index("pelvis_tx")
+    cols = dof_order(measured, model)
+    q_meas = measured.q[:, cols]
+    t_meas = measured.time - measured.time[0]
+    if speed is None:
+        speed = float((q_meas[-1, tx] - q_meas[0, tx]) / t_meas[-1])
+        check_request(model, kind, speed, duration_bounds, mesh_intervals, scheme)
+
+    # the guess: the contact tracking of the half cycle (TD, or MTG warm-started by TD)
+    guess = track(half, model, kind, scheme=scheme, grf="contact", mtg_params=mtg_params,
+                  mesh_intervals=mesh_intervals, passive_and_damping=passive_and_damping,
+                  print_level=0)
+    if not guess.success:
+        raise RuntimeError(f"the contact tracking that gives the guess failed "
+                           f"({guess.status}): no prediction attempted")
+    t_lo, t_hi = duration_bounds
+    T_guess = float(np.clip(guess.solution.T, t_lo, t_hi))
+
+    data = TrackingData(half.in_belt_frame(v_belt), model, mtg_params)
+    opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
+    problem = build(data, model, kind, None, opts, mesh_intervals, grf="contact")
+    nq, nj = model.nv, len(data.joint_dofs)
+    nx, nu = problem.f.size1_in(0), problem.f.size1_in(1)
+    x, u, p = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("p", problem.f.size1_in(2))
+    qdd, tau = u[:nq], u[nq:nq + nj]
+    L = W_QDD * ca.sumsqr(qdd / QDD_REF)
+    if kind == "TD":
+        L = L + ca.sumsqr(tau / TAU_REF)
+    else:
+        na = 2 * len(data.mtgs.joints)
+        a, adot = x[2 * nq:2 * nq + na], u[nq + nj:nq + nj + na]
+        L = L + ca.sum1(a ** 3) + W_ADOT * ca.sumsqr(adot / ADOT_REF)
+    problem.L = ca.Function("L", [x, u, p], [L])
+    x0, xT, T = ca.SX.sym("x0", nx), ca.SX.sym("xT", nx), ca.SX.sym("T")
+    J = ca.SX.sym("J")
+    problem.objective = ca.Function("per_distance", [J, x0, xT, T],
+                                    [J / (xT[tx] - x0[tx])])
+    # symmetry: x(T) is x(0) with the sides exchanged, moved on by speed T
+    perm = mirror_map(names)
+    x_perm = perm + [nq + k for k in perm]
+    if kind == "MTG":
+        joints = list(data.mtgs.joint_names)
+        jperm = mirror_map(joints)
+        x_perm += [2 * nq + 2 * jperm[k // 2] + k % 2 for k in range(2 * len(joints))]
+    target = x0[x_perm]
+    target[tx] = x0[tx] + speed * T
+    problem.boundary = ca.Function("mirror", [x0, xT, T], [xT - target])
+    problem.boundary_scale = np.asarray(problem.x_scale) * 0.1
+    problem.T = (t_lo, t_hi, T_guess)
+    # bounds: the walking ranges of the angles (the measured cycle's, widened by
+    # range_margin; within the MJCF's joint ranges), velocities as the tracking's, the
+    # pelvis' travel from its start to speed T
+    lo, hi = (np.array(b, float).copy() for b in problem.x_bounds)
+    angles = np.array([n not in ("pelvis_tx", "pelvis_ty") for n in names])
+    lo[:nq][angles] = q_meas.min(0)[angles] - range_margin
+    hi[:nq][angles] = q_meas.max(0)[angles] + range_margin
+    limited = model.jnt_limited.astype(bool)
+    lo[:nq][limited] = np.maximum(lo[:nq][limited], model.jnt_range[limited, 0])
+    hi[:nq][limited] = np.minimum(hi[:nq][limited], model.jnt_range[limited, 1])
+    x_start = guess.solution.x[0, tx]
+    lo[tx], hi[tx] = x_start - 0.1, x_start + speed * t_hi + 0.1
+    problem.x_bounds = (lo, hi)
+    x_fixed = np.full(nx, np.nan)
+    x_fixed[tx] = x_start
+    problem.x_initial = x_fixed
+    s_pts = guess.solution.t / guess.solution.T
+
+    def at(arr, s):
+        return np.array([np.interp(s, s_pts, arr[:, i]) for i in range(arr.shape[1])])
+
+    problem.x_guess = lambda s: at(guess.solution.x, s)
+    problem.u_guess = lambda s: at(guess.solution.u, s)
+    sol = solve(problem, scheme=scheme, **solver_kwargs)
+
+    # the full cycle: the half and its mirror, pelvis_tx moved on
+    t_half, xq = sol.t, sol.x[:, :nq]
+    grf_half = sol.extra["grf"].reshape(len(t_half), len(data.bodies), 3)
+    feet = tuple(data.bodies)
+    foot_perm = mirror_map(list(feet))
+    q2 = xq[1:, perm].copy()
+    q2[:, tx] += speed * sol.T
+    time = np.r_[t_half, t_half[1:] + sol.T]
+    q_full = np.vstack([xq, q2])
+    grf_full = np.concatenate([grf_half, grf_half[1:, foot_perm]], axis=0)
+    # the cycle is periodic: start it at the predicted right heel strike, as the measured
+    time, q_full, grf_full = _from_heel_strike(time, q_full, grf_full, tx, speed * 2 * sol.T,
+                                               half.threshold)
+    phase = time / time[-1]
+    q_ref = np.column_stack([np.interp(phase, t_meas / t_meas[-1], q_meas[:, i])
+                             for i in range(nq)])
+    grf_ref = np.stack([np.column_stack([np.interp(phase, t_meas / t_meas[-1],
+                                                   measured.loads[b].force[:, c])
+                                         for c in (0, 1, 2)]) for b in feet], axis=1)
+    from ..models.osim_to_mjcf import R_WORLD
+    grf_ref = grf_ref @ R_WORLD.T  # OpenSim's axes to the model's
+    err = np.degrees(np.sqrt(np.mean((q_full - q_ref) ** 2, axis=0)))
+    bw = body_weight(model)
+    return PredictionResult(
+        model=kind, success=sol.success, status=sol.status, iterations=sol.iterations,
+        setup_s=sol.setup_s, solve_s=sol.solve_s, speed=float(speed),
+        stride_duration_s=2 * sol.T, stride_length_m=2 * speed * sol.T,
+        q_rmse_deg={j: float(err[names.index(j)]) for j in TABLE_JOINTS},
+        pelvis_tilt_rmse_deg=float(err[names.index("pelvis_tilt")]),
+        vgrf_peaks_bw={"predicted": _vgrf_peaks(phase, grf_full[:, 0, 2], bw),
+                       "measured": _vgrf_peaks(phase, grf_ref[:, 0, 2], bw)},
+        measured_stride_duration_s=float(t_meas[-1]), time=time, q=q_full, grf=grf_full,
+        q_measured=q_ref, grf_measured=grf_ref, coordinate_names=tuple(names), feet=feet,
+        extra={"guess_tracking_deg": guess.mean_q_rmse_deg, "half_cycle_s": sol.T,
+               "cost": sol.cost, "solution": sol, "body_weight": bw})
+
+
+def _vgrf_peaks(phase, fz, body_weight):
+    """The first (loading, 0-30 % of the cycle) and second (push-off, 30-65 %) peaks of a
+    right-foot vertical GRF, in body weights."""
+    return [float(fz[(phase >= lo) & (phase < hi)].max() / body_weight)
+            for lo, hi in ((0.0, 0.3), (0.3, 0.65))]
+
+
+def _from_heel_strike(time, q, grf, tx, advance, threshold):
+    """A periodic cycle (last point = first, ``pelvis_tx`` on by ``advance``) rotated to
+    start where the right foot's vertical GRF first rises above ``threshold`` N after
+    being below it."""
+    fz = grf[:, 0, 2]
+    up = np.flatnonzero((fz[1:] > threshold) & (fz[:-1] <= threshold))
+    if not up.size:
+        return time, q, grf
+    k = int(up[0] + 1)
+    period = time[-1]
+    body = slice(0, len(time) - 1)  # one period without the repeated end point
+    qb = np.vstack([q[body][k:], q[body][:k] + np.where(np.arange(q.shape[1]) == tx, advance, 0)])
+    gb = np.concatenate([grf[body][k:], grf[body][:k]], axis=0)
+    tb = np.r_[time[body][k:] - time[k], time[body][:k] + period - time[k]]
+    q_end = qb[:1].copy()
+    q_end[0, tx] += advance
+    return np.r_[tb, period], np.vstack([qb, q_end]), np.concatenate([gb, gb[:1]], axis=0)

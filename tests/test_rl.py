@@ -144,7 +144,9 @@ def test_gait_training_smoke(tmp_path, subject01, name):
     assert sum(s["terminations"].values()) == round(s["episodes"] * (1 - s["full_fraction"]))
     assert set(s["terminations"]) <= {"non-finite state", "pelvis height", "pelvis tilt",
                                       "pelvis position", "pose"}
-    assert result["ocp"]["TD"]["mean_q_rmse_deg"] == pytest.approx(0.31, abs=0.02)
+    # beside the env's default smooth contact, the contact-consistent tracking optimum
+    # (0.31 deg with the measured GRF prescribed, beside MuJoCo's contact)
+    assert result["ocp"]["TD"]["mean_q_rmse_deg"] == pytest.approx(0.67, abs=0.05)
     assert set(s["tracking_rmse_deg"]) >= {"knee_angle_r", "lumbar_extension"}
     # the README row: beside the agent, the OCP of the run's own model and MTG table
     from mtg_envs.jobs.evaluate import run_evaluation

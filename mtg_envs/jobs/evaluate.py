@@ -27,7 +27,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from ..rl.feedforward import ocp_mtg_table, tracking_ocp
+from ..rl.feedforward import ocp_grf, ocp_mtg_table, tracking_ocp
 from ..rl.training import EVAL_SEED
 
 _OCP_CACHE: dict = {}
@@ -73,7 +73,7 @@ def _pendulum_ocp(kind, task):
 def _gait_ocp(env, kind):
     """:func:`~mtg_envs.rl.feedforward.tracking_ocp`, once per model, MTG table and cycle."""
     base = env.unwrapped
-    key = ("gait", kind, getattr(base, "fullpath", None),
+    key = ("gait", kind, getattr(base, "fullpath", None), ocp_grf(env),
            ocp_mtg_table(env).name if kind == "MTG" else None,
            base.cycle.time[0], base.cycle.time[-1])
     if key not in _OCP_CACHE:

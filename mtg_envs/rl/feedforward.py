@@ -25,14 +25,23 @@ from gymnasium import spaces
 
 def tracking_ocp(env, kind: str | None = None):
     """The tracking OCP (cost B, trapezoidal) of a gait env's own reference cycle on its
-    own model. ``kind`` defaults to the env's; MTG tracking uses the env's MTG table (a
-    fitted one is not Table 3), or Table 3 beside a torque-driven env."""
+    own model and ground: with the env's smooth contact (``contact="smooth"``) the OCP's
+    contact is the same law (``grf="contact"``, the contact-consistent optimum); with
+    MuJoCo's contact, the measured GRF prescribed (the thesis' problem). ``kind``
+    defaults to the env's; MTG tracking uses the env's MTG table (a fitted one is not
+    Table 3), or Table 3 beside a torque-driven env."""
     from ..ocp import track
 
     base = env.unwrapped
     kind = kind or ("MTG" if base.n_mtg else "TD")
     kwargs = {"mtg_params": ocp_mtg_table(env)} if kind == "MTG" else {}
-    return track(base.cycle, base.model, kind, cost="B", scheme="trapezoidal", **kwargs)
+    return track(base.cycle, base.model, kind, cost="B", scheme="trapezoidal",
+                 grf=ocp_grf(env), **kwargs)
+
+
+def ocp_grf(env) -> str:
+    """The ``grf`` of a gait env's tracking OCP: ``"contact"`` beside the smooth contact."""
+    return "prescribed" if env.unwrapped.contact is None else "contact"
 
 
 def ocp_mtg_table(env):

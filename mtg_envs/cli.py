@@ -22,6 +22,17 @@ class UserError(Exception):
     """A mistake in the command line: printed as one line, exit status 2."""
 
 
+def _check_fitted_table(option, models, fitted_table):
+    """MTG-fitted needs an existing --fitted-table (one line otherwise)."""
+    if "MTG-fitted" not in models:
+        return
+    if not fitted_table:
+        raise UserError(f"{option} MTG-fitted needs --fitted-table (run `mtg-envs fit-mtg` "
+                        "first: it writes out/fit_mtg/tables/hat2d-outside-cycle.json)")
+    if not os.path.isfile(fitted_table):
+        raise UserError(f"{fitted_table}: no such file (run `mtg-envs fit-mtg`)")
+
+
 def _registry():
     import gymnasium as gym  # mtg_envs/__init__ has registered the environments
 
@@ -299,13 +310,7 @@ def _main(argv=None) -> int:
 
         if args.model not in MODELS:
             raise UserError(f"unknown --model {args.model!r}; choose from {', '.join(MODELS)}")
-        if args.model == "MTG-fitted":
-            if not args.fitted_table:
-                raise UserError("--model MTG-fitted needs --fitted-table (run `mtg-envs "
-                                "fit-mtg` first: it writes "
-                                "out/fit_mtg/tables/hat2d-outside-cycle.json)")
-            if not os.path.isfile(args.fitted_table):
-                raise UserError(f"{args.fitted_table}: no such file (run `mtg-envs fit-mtg`)")
+        _check_fitted_table("--model", [args.model], args.fitted_table)
         if args.duration is not None and not 0 < args.duration[0] < args.duration[1]:
             raise UserError(f"--duration MIN MAX contradict each other: need 0 < MIN < MAX, "
                             f"got {args.duration[0]:g} {args.duration[1]:g}")
@@ -326,13 +331,7 @@ def _main(argv=None) -> int:
             bad = [g for g in given if g not in known]
             if bad:
                 raise UserError(f"unknown {name} {bad[0]!r}; choose from {', '.join(known)}")
-        if "MTG-fitted" in args.models:
-            if not args.fitted_table:
-                raise UserError("--models MTG-fitted needs --fitted-table (run "
-                                "`mtg-envs fit-mtg` first: it writes "
-                                "out/fit_mtg/tables/hat2d-outside-cycle.json)")
-            if not os.path.isfile(args.fitted_table):
-                raise UserError(f"{args.fitted_table}: no such file (run `mtg-envs fit-mtg`)")
+        _check_fitted_table("--models", args.models, args.fitted_table)
         from .data import subject01_trial
 
         subject01_trial()  # the data are there, before any solve

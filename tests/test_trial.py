@@ -159,3 +159,16 @@ def test_mirroring_refuses_3d_data(gait2354):
                              gait2354["subject01_walk1_grf.xml"])
     with pytest.raises(ValueError, match="mirroring is for planar data"):
         t.mirrored_cycle("calcn_r")
+
+
+def test_half_cycle_runs_from_one_heel_strike_to_the_other_foots(trial):
+    half = trial.half_cycle("calcn_r")
+    right = [h for h in trial.events["calcn_r"].heel_strikes if h >= trial.time[0]]
+    left = [h for h in trial.events["calcn_l"].heel_strikes if h > right[0]]
+    assert half.time[0] == pytest.approx(right[0], abs=1 / 60)
+    assert half.time[-1] == pytest.approx(left[0], abs=1 / 60)
+    assert 0.5 < half.time[-1] - half.time[0] < 0.7  # subject01: 0.61 s
+    with pytest.raises(KeyError, match="no GRF on 'pelvis'"):
+        trial.half_cycle("pelvis")
+    with pytest.raises(ValueError, match="none number 9"):
+        trial.half_cycle("calcn_r", index=9)

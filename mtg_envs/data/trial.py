@@ -205,6 +205,23 @@ class GaitTrial:
         return [h for h in self.events[body].heel_strikes
                 if self.time[0] - 1e-9 <= h <= self.time[-1] + 1e-9]
 
+    def half_cycle(self, body="calcn_r", index=0) -> "GaitTrial":
+        """Heel strike ``index`` of ``body`` to the next heel strike of the other foot."""
+        if body not in self.events:
+            raise KeyError(f"no GRF on {body!r}; loaded bodies are {sorted(self.events)}")
+        other = _other_side(body)
+        hs = self._heel_strikes(body)
+        if index >= len(hs):
+            raise ValueError(f"{body} has {len(hs)} heel strikes within the coordinates: "
+                             f"none number {index}")
+        start = hs[index]
+        later = [h for h in self._heel_strikes(other) if h > start] \
+            if other in self.events else []
+        if not later:
+            raise ValueError(f"no {other} heel strike after {body}'s at {start:.3f} s within "
+                             "the coordinates: no half cycle")
+        return self.window(start, later[0])
+
     def mirrored_cycle(self, body="calcn_r", index=0) -> "GaitTrial":
         """A full gait cycle of planar, symmetric walking made from half of one.
 
@@ -223,16 +240,7 @@ class GaitTrial:
         if out_of_plane:
             raise ValueError(f"mirroring is for planar data; {out_of_plane} are out of the "
                              "sagittal plane (reduce the model to the planar HAT first)")
-        hs = self._heel_strikes(body)
-        if index >= len(hs):
-            raise ValueError(f"{body} has {len(hs)} heel strikes within the coordinates: "
-                             f"none number {index}")
-        start = hs[index]
-        later = [h for h in self._heel_strikes(other) if h > start]
-        if not later:
-            raise ValueError(f"no {other} heel strike after {body}'s at {start:.3f} s within "
-                             "the coordinates: no half cycle to mirror")
-        half = self.window(start, later[0])
+        half = self.half_cycle(body, index)
         n = len(half.time)
         swap = [half.coordinate_names.index(_other_side(c)) if _other_side(c) in
                 half.coordinate_names else k for k, c in enumerate(half.coordinate_names)]

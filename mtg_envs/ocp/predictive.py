@@ -108,18 +108,6 @@ class PredictionResult:
                 "stride_length_m": self.stride_length_m, "vgrf_peaks_bw": self.vgrf_peaks_bw}
 
 
-def half_cycle(trial, body="calcn_r"):
-    """A trial's first half gait cycle: ``body``'s first heel strike to the other foot's next."""
-    other = "calcn_l" if body == "calcn_r" else "calcn_r"
-    hs = trial._heel_strikes(body)
-    if not hs:
-        raise ValueError(f"{body} has no heel strike within the coordinates")
-    later = [h for h in trial._heel_strikes(other) if h > hs[0]]
-    if not later:
-        raise ValueError(f"no {other} heel strike after {body}'s at {hs[0]:.3f} s")
-    return trial.window(hs[0], later[0])
-
-
 def check_request(model: mujoco.MjModel, kind, speed, duration_bounds, mesh_intervals, scheme):
     """One clear error for a request the problem cannot meet, before anything is solved."""
     checks.choice("kind", kind, ("TD", "MTG"))
@@ -154,7 +142,7 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
     check_request(model, kind, 1.0 if speed is None else speed, duration_bounds,
                   mesh_intervals, scheme)
     mtg_params = load_table(mtg_params)
-    half = half_cycle(trial)
+    half = trial.half_cycle("calcn_r")
     cycle = trial.gait_cycle("calcn_r")
     v_belt = belt_speed(cycle, model)
     measured = in_model_coordinates(cycle.in_belt_frame(v_belt), model)

@@ -56,9 +56,10 @@ RANGE_MARGIN = np.radians(10.0)
 
 def mirror_map(names) -> list:
     """For each name, the index of its other side's name (``_r`` <-> ``_l``), or its own."""
-    def other(n):
-        return n[:-2] + ("_l" if n.endswith("_r") else "_r") if n.endswith(("_r", "_l")) else n
-    return [names.index(other(n)) if other(n) in names else k for k, n in enumerate(names)]
+    from ..data.trial import _other_side  # the trial's mirroring uses the same rule
+
+    return [names.index(_other_side(n)) if _other_side(n) in names else k
+            for k, n in enumerate(names)]
 
 
 @dataclass

@@ -4,7 +4,8 @@
 studies; ``bench``: env throughput; ``convergence``: timestep convergence of the MTG
 envs; ``data fetch``/``data path``: the subject01 example data; ``convert-osim``: .osim
 -> MJCF; ``track-contact``: tracking with the smooth contact model beside prescribed
-GRF; ``predict-gait``: predictive walking with it; ``gait-id``: our inverse dynamics of
+GRF; ``predict-gait``: predictive walking with it; ``control-gait``: TVLQR around the
+contact-tracking optimum in a gait env; ``gait-id``: our inverse dynamics of
 the HAT model against OpenSim's on subject01; ``render``: GIFs of a gait env's reference motion and of a policy's rollout;
 ``train`` / ``evaluate``: stable-baselines3 agents and their comparison with the OCP;
 ``fit-mtg``: subject-specific MTG parameters, cross-validated by tracking.
@@ -155,6 +156,19 @@ def _main(argv=None) -> int:
                     help="bounds of the half cycle's duration, s (default 0.4 0.7)")
     pg.add_argument("--intervals", type=int, default=None,
                     help="mesh intervals of the half cycle (default 50, as Moco's example)")
+    cg = sub.add_parser("control-gait", help="TVLQR around the periodic contact-tracking "
+                        "optimum, driving a gait env (no assist): open-loop drift and "
+                        "seeded 1000-step episodes; results.json, episodes.png")
+    cg.add_argument("--model", default="TD", help="TD, MTG (Table 3), MTG-fitted (needs "
+                    "--fitted-table)")
+    cg.add_argument("--fitted-table", default=None,
+                    help="MTG table for MTG-fitted (mtg-envs fit-mtg writes "
+                         "out/fit_mtg/tables/hat2d-outside-cycle.json)")
+    cg.add_argument("--episodes", type=int, default=10, help="seeded episodes (default 10)")
+    cg.add_argument("--seed", type=int, default=1000,
+                    help="first episode seed (default 1000; the controller's weights were "
+                         "chosen on seeds 200-219)")
+    cg.add_argument("--out", default="out/control_gait", help="output folder")
     fit = sub.add_parser("fit-mtg", help="subject-specific MTG parameters from subject01's ID "
                          "torques, cross-validated by MTG tracking beside Table 3 and TD")
     fit.add_argument("--out", default="out/fit_mtg", help="output folder")
@@ -323,6 +337,20 @@ def _main(argv=None) -> int:
         subject01_trial()  # the data are there, before any solve
         run_predict_gait(args.out, args.model, args.fitted_table, args.speed,
                          tuple(args.duration) if args.duration else None, args.intervals)
+    elif args.command == "control-gait":
+        from .jobs.control_gait import MODELS, run_control_gait
+
+        if args.model not in MODELS:
+            raise UserError(f"unknown --model {args.model!r}; choose from {', '.join(MODELS)}")
+        _check_fitted_table("--model", [args.model], args.fitted_table)
+        if args.episodes < 1:
+            raise UserError(f"--episodes must be at least 1, got {args.episodes}")
+        if args.seed < 0:
+            raise UserError(f"--seed must be >= 0, got {args.seed}")
+        from .data import subject01_trial
+
+        subject01_trial()  # the data are there, before any solve
+        run_control_gait(args.out, args.model, args.fitted_table, args.episodes, args.seed)
     elif args.command == "track-contact":
         from .jobs.contact_track import MODELS, WINDOWS, run_contact_tracking
 

@@ -135,10 +135,16 @@ def test_jobs_degrade_without_matplotlib(tmp_path, monkeypatch, capsys):
     (["predict-gait", "--duration", "0.7", "0.5"], "contradict each other"),
     (["predict-gait", "--speed", "7"], "outside walking's"),
     (["track-contact", "--models", "TD", "MTG-fitted"], "needs --fitted-table"),
+    (["control-gait", "--model", "MTG-fitted"], "needs --fitted-table"),
+    (["control-gait", "--model", "PD"], "unknown --model 'PD'"),
+    (["control-gait", "--episodes", "0"], "--episodes must be at least 1"),
+    (["control-gait", "--model", "MTG-fitted", "--fitted-table", "/no/table.json"],
+     "no such file"),
 ])
 def test_user_errors_are_one_line_before_any_work(argv, message, capsys, tmp_path):
     assert main(argv + (["--out", str(tmp_path)] if argv[0] in ("render", "reproduce", "fit-mtg",
-                                                       "predict-gait", "track-contact")
+                                                       "predict-gait", "track-contact",
+                                                       "control-gait")
                        else [])) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("mtg-envs: ") and message in err[0]

@@ -395,10 +395,21 @@ def _warm_start_from_td(problem, data, model, cycle, options, scheme, mesh_inter
     problem.u_guess = lambda s: np.concatenate([at(td.u, s), np.zeros(n_rest)])
 
 
+def _make_periodic(problem, tx: int, advance: float) -> None:
+    """Constrain ``x(T) = x(0)``, but the forward position ``tx``: ``x_tx(T) = x_tx(0) +
+    advance``."""
+    nx = len(problem.x_scale)
+    x0, xT, T = ca.SX.sym("x0", nx), ca.SX.sym("xT", nx), ca.SX.sym("T")
+    gap = xT - x0
+    gap[tx] -= advance
+    problem.boundary = ca.Function("periodic", [x0, xT, T], [gap])
+    problem.boundary_scale = np.asarray(problem.x_scale, float) * 0.1
+
+
 def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping=False,
           scheme="trapezoidal", mesh_intervals=None, warm_start=True, reserve_weight=None,
           weights=None, mtg_params=HAT2D, grf="prescribed", grf_weight=GRF_WEIGHT,
-          **solver_kwargs) -> TrackingResult:
+          periodic=False, **solver_kwargs) -> TrackingResult:
     """Solve one tracking study and compute its RMSE against the experiment.
 
     ``grf``: ``"prescribed"`` (measured GRF as loads, the thesis) or ``"contact"`` (the
@@ -409,6 +420,12 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
 
     ``warm_start`` (MTG only): start from the TD optimum instead of the raw data. The
     TD solve's time is not included in the MTG solution's statistics.
+
+    ``periodic``: the final state equals the initial one (pelvis_tx moved on by the
+    measured cycle's advance, in the frame the OCP solves in), so the solution can be repeated cycle after cycle: the
+    nominal of a feedback controller (:mod:`mtg_envs.control`). A measured cycle is not
+    exactly periodic (subject01's ends up to 6 deg from its start), so its optimum,
+    repeated, jumps at every wrap.
     """
     checks.choice("kind", kind, ("TD", "MTG"))
     checks.choice("cost", cost, sorted(COST_FUNCTIONS))
@@ -445,6 +462,9 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     if kind == "MTG" and warm_start:
         _warm_start_from_td(problem, data, model, cycle, opts, scheme, mesh_intervals, grf,
                             grf_weight)
+    if periodic:  # the cycle repeats, pelvis_tx moved on by the measured cycle's advance
+        tx = data.names.index("pelvis_tx")
+        _make_periodic(problem, tx, float(data.q[-1, tx] - data.q[0, tx]))
     sol = solve(problem, scheme=scheme, **solver_kwargs)
     t = sol.t  # every point of the solution
     nq = model.nv

@@ -23,7 +23,7 @@ import numpy as np
 from gymnasium import spaces
 
 
-def tracking_ocp(env, kind: str | None = None):
+def tracking_ocp(env, kind: str | None = None, periodic: bool = False):
     """The tracking OCP (cost B, trapezoidal) of a gait env's own reference cycle on its
     own model and ground: with the env's smooth contact (``contact="smooth"``) the OCP's
     contact is the same law (``grf="contact"``, the contact-consistent optimum); with
@@ -36,7 +36,7 @@ def tracking_ocp(env, kind: str | None = None):
     kind = kind or ("MTG" if base.n_mtg else "TD")
     kwargs = {"mtg_params": ocp_mtg_table(env)} if kind == "MTG" else {}
     return track(base.cycle, base.model, kind, cost="B", scheme="trapezoidal",
-                 grf=ocp_grf(env), **kwargs)
+                 grf=ocp_grf(env), periodic=periodic, **kwargs)
 
 
 def ocp_grf(env) -> str:
@@ -55,13 +55,18 @@ def ocp_mtg_table(env):
 def ocp_feedforward(env) -> np.ndarray:
     """``(steps_per_cycle, n_actions)`` feedforward actions of a gait env (see module doc)."""
     base = env.unwrapped
-    mtg = base.n_mtg > 0
     result = tracking_ocp(env)
     if not result.solution.success:
         raise RuntimeError(f"the feedforward's tracking OCP failed: {result.solution.status}")
-    grid = np.arange(base.steps_per_cycle) * base.dt
+    return ocp_actions(env, result, np.arange(base.steps_per_cycle) * base.dt)
+
+
+def ocp_actions(env, result, grid) -> np.ndarray:
+    """The OCP's controls at the times ``grid`` (s) in the env's action units (see the
+    module doc), clipped to the action space; zeros for the assist's residuals."""
+    base = env.unwrapped
     t = result.time
-    if mtg:
+    if base.n_mtg:
         act = base.actuation
         a = result.activations  # HAT2D MTG order, the env's action order
         adot = np.gradient(a, t, axis=0)
@@ -79,6 +84,25 @@ def ocp_feedforward(env) -> np.ndarray:
         table = np.hstack([table, np.zeros((len(grid), n_act - table.shape[1]))])
     low, high = base.action_space.low, base.action_space.high
     return np.clip(table, low, high)
+
+
+def ocp_nominal(env, result):
+    """The OCP's solution on the env's step grid: states ``(N, nq + nv + n_mtg)`` at
+    ``k dt`` (the layout of :func:`mtg_envs.control.linearize.get_state`) and actions
+    ``(N, n_actions)`` at ``(k + 1/2) dt``, the middle of the step that holds them."""
+    base = env.unwrapped
+    m = base.model
+    names = [m.joint(j).name for j in range(m.njnt)]
+    if list(result.coordinate_names) != names:
+        raise ValueError(f"the OCP's coordinates {result.coordinate_names} are not the env "
+                         f"model's {names}")
+    grid = np.arange(base.steps_per_cycle) * base.dt
+    states = result.solution.x[:, :2 * m.nv]
+    if base.n_mtg:
+        states = np.hstack([states, result.activations])
+    x = np.column_stack([np.interp(grid, result.time, states[:, k])
+                         for k in range(states.shape[1])])
+    return x, ocp_actions(env, result, grid + 0.5 * base.dt)
 
 
 class FeedforwardResidual(gym.ActionWrapper):

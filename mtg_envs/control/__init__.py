@@ -1,0 +1,12 @@
+"""Model-based controllers that drive the envs in their own dynamics.
+
+* :mod:`.linearize`: a gait env's one-step dynamics as a function of its state, and
+  its finite-difference linearisation;
+* :mod:`.tvlqr`: periodic time-varying LQR around the tracking OCP's cycle
+  (:class:`CycleLQR`).
+"""
+
+from .linearize import get_state, linearize, set_state, transition
+from .tvlqr import CycleLQR, periodic_lqr
+
+__all__ = ["CycleLQR", "get_state", "linearize", "periodic_lqr", "set_state", "transition"]

@@ -373,3 +373,30 @@ def test_tracking_reports_the_pelvis_and_meshes_by_duration(short_window):
     assert res.solution.node.sum() - 1 == round(T * MESH_DENSITY)
     assert set(res.pelvis_rmse_m) == {"pelvis_tx", "pelvis_ty"}
     assert 0 <= res.pelvis_rmse_m["pelvis_ty"] < 0.05 and res.pelvis_tilt_rmse_deg < 3
+
+
+def test_excitation_bounds_keep_the_activation_rates_reachable(short_window):
+    """With ``excitation_bounds`` the optimum's activation rates are ones first-order
+    activation dynamics (excitations in [0, 1]) can follow; the thesis' problem (rates
+    bounded by 50 1/s only) decays faster than the 60 ms deactivation allows."""
+    from mtg_envs.mtg import HAT2D
+
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+
+    def rates(res):
+        a = res.activations
+        adot = res.solution.u[:, model.nv + 7:model.nv + 7 + 14]
+        return a, adot
+
+    plain = track(short_window, model, "MTG", cost="B", scheme="trapezoidal", max_iter=3000)
+    bounded = track(short_window, model, "MTG", cost="B", scheme="trapezoidal", max_iter=3000,
+                    excitation_bounds=True)
+    assert plain.success and bounded.success
+    for res, reachable in ((plain, False), (bounded, True)):
+        a, adot = rates(res)
+        u_rise = a + HAT2D.tau_act * adot    # the excitation a rise needs
+        u_fall = a + HAT2D.tau_deact * adot  # the excitation a decay needs
+        ok = (u_rise <= 1 + 1e-6) & (u_fall >= -1e-6)
+        assert ok.all() == reachable
+    with pytest.raises(ValueError, match="MTG tracking only"):
+        track(short_window, model, "TD", excitation_bounds=True)

@@ -254,3 +254,54 @@ def test_a_policy_on_a_fitted_table_names_the_table_it_needs(tmp_path, subject01
     run = train(cfg, seed=0, run_dir=str(tmp_path / "run"))
     readme = open(os.path.join(export_policy(run, str(tmp_path / "policy")), "README.md")).read()
     assert f"Needs the MTG table {table}" in readme and "fit-mtg" in readme
+
+
+def test_imitation_tables_are_checked():
+    base = {"source": "test", "env_id": "mtg_envs/GaitTrackTorque-v0", "algo": "PPO",
+            "total_timesteps": 10}
+    with pytest.raises(ConfigError, match=r"\[imitation\] keys"):
+        parse_config({**base, "imitation": {"expert": "tvlqr", "iters": 3}}, "x")
+    with pytest.raises(ConfigError, match="expert must be"):
+        parse_config({**base, "imitation": {"expert": "human"}}, "x")
+    with pytest.raises(ConfigError, match="steps must be a positive integer"):
+        parse_config({**base, "imitation": {"steps": 0}}, "x")
+    with pytest.raises(ConfigError, match="beta must be in"):
+        parse_config({**base, "imitation": {"beta": 2}}, "x")
+
+
+def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, subject01):
+    """The imitation stage: the policy's actions move to the TVLQR expert's on states it
+    did not learn from, its steps start the learning curve, and run.json records it."""
+    import gymnasium as gym
+
+    from mtg_envs.control import CycleLQR
+    from mtg_envs.rl.evaluation import Policy
+    from mtg_envs.rl.training import load_run, train
+
+    cfg = tiny(load_config("gait-td-dagger-ppo"), total_timesteps=1200, eval_freq=10_000,
+               imitation={"expert": "tvlqr", "iterations": 2, "steps": 400, "epochs": 30})
+    run = train(cfg, seed=0, run_dir=str(tmp_path / "run"))
+    info = json.loads(open(os.path.join(run, "run.json")).read())
+    assert info["imitation"]["steps"] == 800 and info["timesteps"] >= 1200
+    rows = open(os.path.join(run, "eval.csv")).read().splitlines()
+    assert rows[1].startswith("800,")  # the first point: right after the imitation
+    # held-out states (another seed): the fitted policy is near the expert, an untrained
+    # one is not
+    env = gym.make("mtg_envs/GaitTrackTorque-v0")
+    env.reset(seed=77)
+    expert = CycleLQR.from_ocp(env)
+    _, model, normalizer, _ = load_run(run)
+    from stable_baselines3 import PPO
+
+    fresh = PPO("MlpPolicy", gym.make("mtg_envs/GaitTrackTorque-v0"), seed=1, device="cpu")
+    learned, untrained = Policy(model, normalizer), Policy(fresh, normalizer)
+    err_l, err_u = [], []
+    obs, _ = env.reset(seed=77)
+    for _ in range(60):
+        u = expert()
+        err_l.append(np.mean((learned(obs) - u) ** 2))
+        err_u.append(np.mean((untrained(obs) - u) ** 2))
+        obs, _, terminated, truncated, _ = env.step(u)
+        if terminated or truncated:
+            break
+    assert np.mean(err_l) < 0.2 * np.mean(err_u)

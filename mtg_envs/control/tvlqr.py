@@ -136,11 +136,15 @@ class CycleLQR:
     def from_ocp(cls, env, result=None, **kwargs):
         """The controller around the env's tracking OCP solution (solved if not given:
         :func:`~mtg_envs.rl.feedforward.tracking_ocp`, periodic, so that the nominal
-        repeats without a jump)."""
+        repeats without a jump, and for MTGs with activation dynamics with the
+        activation rates those dynamics can follow)."""
         from ..rl.feedforward import ocp_nominal, tracking_ocp
 
         t0 = time.perf_counter()
-        result = tracking_ocp(env, periodic=True) if result is None else result
+        if result is None:
+            act = env.unwrapped.actuation
+            result = tracking_ocp(env, periodic=True, excitation_bounds=bool(
+                act is not None and act.activation_dynamics))
         if not result.success:
             raise RuntimeError(f"the tracking OCP failed ({result.status}): no nominal cycle")
         ocp_s = time.perf_counter() - t0

@@ -231,8 +231,15 @@ def _split_p(p, nb, nq):
 
 def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
           options: MTGOptions = MTGOptions(smooth_fv=True), mesh_intervals=None,
-          reserve_weight=None, grf="prescribed", grf_weight=GRF_WEIGHT) -> Problem:
+          reserve_weight=None, grf="prescribed", grf_weight=GRF_WEIGHT,
+          excitation_bounds=False) -> Problem:
     """The tracking Problem (``kind`` "TD" or "MTG").
+
+    ``excitation_bounds`` (MTG only; not in the thesis, whose activation rates are only
+    bounded by 50 1/s): the activation rates that first-order activation dynamics with
+    excitations in [0, 1] can reach, ``-a / tau_deact <= adot <= (1 - a) / tau_act``
+    (the envs' activation dynamics, :func:`mtg_envs.mtg.activation_rate`), as equality
+    constraints with non-negative slack controls; an optimum an env can then follow.
 
     ``reserve_weight`` (MTG only; not in the thesis, whose MTG problem has no reserve):
     add a reserve torque per joint (|tau_r| <= 500 N m) to the MTG torques, penalised by
@@ -294,6 +301,13 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         if reserve_weight is not None:
             tau_model = tau_model + reserve
         g = ca.vertcat(g_id, tau - tau_model)  # and tau = tau_MF + tau_ME
+        if excitation_bounds:  # 0 <= a + tau adot <= 1, tau the rise or decay constant
+            slack = ca.SX.sym("slack", 2 * na)
+            u = ca.vertcat(u, slack)
+            t_act = ca.DM(np.broadcast_to(data.mtgs.tau_act, (na,)).astype(float))
+            t_deact = ca.DM(np.broadcast_to(data.mtgs.tau_deact, (na,)).astype(float))
+            g = ca.vertcat(g, (1 - a) - t_act * adot - slack[:na],
+                           a + t_deact * adot - slack[na:])
         L = w1 * ca.sumsqr(dq) + w2 * ca.sumsqr(dtau) + w3 * ca.sumsqr(adot) + w4 * ca.sumsqr(qdd)
         if reserve_weight is not None:
             L = L + reserve_weight * ca.sumsqr(reserve)
@@ -327,6 +341,9 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         if reserve_weight is not None:
             ulo.append(np.full(nj, -500.0))
             uhi.append(np.full(nj, 500.0))
+        if excitation_bounds:
+            ulo.append(np.zeros(2 * na))
+            uhi.append(np.full(2 * na, 5.0))
     guess_a = _activation_guess(data, options) if kind == "MTG" else None
 
     def x_guess(s):
@@ -339,6 +356,9 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         parts = [data.interp(data.qddot, s), data.interp(data.tau, s)]
         if kind == "MTG":
             parts.append(np.zeros(na + (nj if reserve_weight is not None else 0)))
+            if excitation_bounds:  # the slacks at adot = 0
+                a_s = data.interp(guess_a, s)
+                parts += [1.0 - a_s, a_s]
         return np.concatenate(parts)
 
     n_int = mesh_intervals or default_mesh_intervals(data.T)
@@ -350,13 +370,17 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
     n_x, n_u = f.size1_in(0), f.size1_in(1)
     x_scale = np.r_[np.ones(nq), np.full(nq, 5.0), np.ones(n_x - 2 * nq)]
     u_scale = np.r_[np.full(nq, 50.0), np.full(nj, 100.0), np.full(n_u - nq - nj, 10.0)]
+    g_scale = np.full(gf.size1_out(0), 100.0)
     if kind == "MTG" and reserve_weight is not None:
-        u_scale[-nj:] = 100.0
+        u_scale[nq + nj + na:nq + nj + na + nj] = 100.0
+    if kind == "MTG" and excitation_bounds:
+        u_scale[-2 * na:] = 1.0
+        g_scale[-2 * na:] = 1.0
     return Problem(f=f, g=gf, L=Lf, mesh=mesh, p_at=data.p_at,
                    x_bounds=(np.concatenate(xlo), np.concatenate(xhi)),
                    u_bounds=(np.concatenate(ulo), np.concatenate(uhi)),
                    x_guess=x_guess, u_guess=u_guess, T=data.T, outputs=outputs,
-                   x_scale=x_scale, u_scale=u_scale, g_scale=np.full(gf.size1_out(0), 100.0))
+                   x_scale=x_scale, u_scale=u_scale, g_scale=g_scale)
 
 
 def _activation_guess(data, options, q=None, qdot=None, tau=None):
@@ -409,7 +433,7 @@ def _make_periodic(problem, tx: int, advance: float) -> None:
 def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping=False,
           scheme="trapezoidal", mesh_intervals=None, warm_start=True, reserve_weight=None,
           weights=None, mtg_params=HAT2D, grf="prescribed", grf_weight=GRF_WEIGHT,
-          periodic=False, **solver_kwargs) -> TrackingResult:
+          periodic=False, excitation_bounds=False, **solver_kwargs) -> TrackingResult:
     """Solve one tracking study and compute its RMSE against the experiment.
 
     ``grf``: ``"prescribed"`` (measured GRF as loads, the thesis) or ``"contact"`` (the
@@ -420,6 +444,8 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
 
     ``warm_start`` (MTG only): start from the TD optimum instead of the raw data. The
     TD solve's time is not included in the MTG solution's statistics.
+
+    ``excitation_bounds`` (MTG): see :func:`build`.
 
     ``periodic``: the final state equals the initial one (pelvis_tx moved on by the
     measured cycle's advance, in the frame the OCP solves in), so the solution can be repeated cycle after cycle: the
@@ -457,8 +483,10 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     if weights is None and kind == "MTG":
         weights = COST_FUNCTIONS[cost]
     checks.number("grf_weight", grf_weight, low=0)
+    if excitation_bounds and kind != "MTG":
+        raise ValueError("excitation_bounds applies to MTG tracking only")
     problem = build(data, model, kind, weights, opts, mesh_intervals, reserve_weight, grf,
-                    grf_weight)
+                    grf_weight, excitation_bounds)
     if kind == "MTG" and warm_start:
         _warm_start_from_td(problem, data, model, cycle, opts, scheme, mesh_intervals, grf,
                             grf_weight)

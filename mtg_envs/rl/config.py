@@ -29,6 +29,8 @@ Keys (TOML, top level unless noted)::
     [algo_kwargs]                   # algorithm kwargs (learning_rate, n_steps, ...)
     [policy_kwargs]                 # net_arch, activation_fn ("tanh", "relu", "elu"), ...
     [warm_start]                    # optional: feedforward = "ocp", residual_scale = 0.3
+    [imitation]                     # optional: DAgger from the TVLQR expert first
+                                    # (expert = "tvlqr", iterations, steps, ...: imitation.py)
     eval_tasks = [{preset = "I"}]   # optional: reset options evaluated one by one
 """
 
@@ -73,6 +75,7 @@ class TrainConfig:
     policy_kwargs: dict = field(default_factory=dict)
     policy: str = "MlpPolicy"
     warm_start: dict = field(default_factory=dict)
+    imitation: dict = field(default_factory=dict)
     eval_tasks: list = field(default_factory=list)
     action_wrapper: str = ""
     path: str = ""
@@ -93,7 +96,8 @@ class TrainConfig:
 
 _INT = ("total_timesteps", "n_envs", "seed", "eval_freq", "eval_episodes", "checkpoint_freq")
 _BOOL = ("normalize_obs", "normalize_reward", "rescale_actions")
-_TABLES = ("env_kwargs", "eval_env_kwargs", "algo_kwargs", "policy_kwargs", "warm_start")
+_TABLES = ("env_kwargs", "eval_env_kwargs", "algo_kwargs", "policy_kwargs", "warm_start",
+           "imitation")
 _WARM_KEYS = {"feedforward", "residual_scale"}
 
 
@@ -173,6 +177,13 @@ def parse_config(raw: dict, name: str, path: str = "") -> TrainConfig:
                           f"{sorted(warm)}")
     if warm and warm.get("feedforward") != "ocp":
         raise ConfigError(f"{where}: [warm_start] feedforward must be \"ocp\"")
+    if raw.get("imitation"):
+        from .imitation import check
+
+        try:
+            check(raw["imitation"], where)
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
     if raw.get("action_wrapper", "") not in ("", "reciprocal"):
         raise ConfigError(f"{where}: action_wrapper must be \"reciprocal\" or absent, got "
                           f"{raw['action_wrapper']!r}")

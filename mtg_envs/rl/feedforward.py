@@ -23,7 +23,8 @@ import numpy as np
 from gymnasium import spaces
 
 
-def tracking_ocp(env, kind: str | None = None, periodic: bool = False):
+def tracking_ocp(env, kind: str | None = None, periodic: bool = False,
+                 excitation_bounds: bool = False):
     """The tracking OCP (cost B, trapezoidal) of a gait env's own reference cycle on its
     own model and ground: with the env's smooth contact (``contact="smooth"``) the OCP's
     contact is the same law (``grf="contact"``, the contact-consistent optimum); with
@@ -34,7 +35,8 @@ def tracking_ocp(env, kind: str | None = None, periodic: bool = False):
 
     base = env.unwrapped
     kind = kind or ("MTG" if base.n_mtg else "TD")
-    kwargs = {"mtg_params": ocp_mtg_table(env)} if kind == "MTG" else {}
+    kwargs = ({"mtg_params": ocp_mtg_table(env), "excitation_bounds": excitation_bounds}
+              if kind == "MTG" else {})
     return track(base.cycle, base.model, kind, cost="B", scheme="trapezoidal",
                  grf=ocp_grf(env), periodic=periodic, **kwargs)
 

@@ -224,14 +224,27 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
     if resumed:
         info["resumed"] = resumed
     _write_json(info_path, info)
+    if config.imitation and not resume:  # DAgger from the expert: its steps count
+        from .imitation import pretrain
+
+        info["imitation"] = pretrain(model, model.get_env(), config, seed)
+        start_steps = model.num_timesteps = int(info["imitation"]["steps"])
+        wall_before = info["imitation"]["wall_s"]
+        info["wall_s"], info["timesteps"] = wall_before, start_steps
+        _write_json(info_path, info)
+        t_start = time.perf_counter()  # the imitation's wall time is in wall_before
     callback = _callbacks(config, run_dir, feedforward, config.eval_freq, wall_before,
                           start_steps)
+    if config.imitation and not resume:  # the learning curve's first point: after DAgger
+        callback.init_callback(model)
+        callback.evaluate(start_steps)
     if progress_bar is None:
         progress_bar = sys.stdout.isatty()
     remaining = config.total_timesteps - start_steps
     try:
         if remaining > 0:
-            model.learn(remaining, callback=callback, reset_num_timesteps=not resume,
+            model.learn(remaining, callback=callback,
+                        reset_num_timesteps=not (resume or config.imitation),
                         progress_bar=progress_bar)
     except KeyboardInterrupt:
         info["status"] = "interrupted"

@@ -108,3 +108,15 @@ def test_tvlqr_walks_in_the_env_where_the_optimums_controls_alone_fall(td_env):
     assert closed_loop == 400       # feedback walks on (more than 2.5 gait cycles)
     with pytest.raises(ValueError, match="one row per reference frame"):
         CycleLQR(td_env, ctrl.x_nom[:-1], ctrl.u_nom)
+
+
+def test_control_gait_job_writes_its_results(tmp_path, subject01):
+    from mtg_envs.jobs.control_gait import run_control_gait
+
+    out = run_control_gait(str(tmp_path), "TD", episodes=1, seed=1000, plot=False)
+    saved = __import__("json").loads((tmp_path / "results.json").read_text())
+    assert saved["model"] == "TD" and saved["env"] == "mtg_envs/GaitTrackTorque-v0"
+    assert saved["seeds"] == [1000] and len(saved["per_episode"]) == 1
+    assert saved["full_fraction"] == out["full_fraction"] == 1.0
+    assert saved["mean_joint_rmse_deg_full"] < 3.0
+    assert 0 < saved["open_loop_within_5deg_s"]["mean"] < 1.0

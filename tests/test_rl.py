@@ -154,7 +154,13 @@ def test_gait_training_smoke(tmp_path, subject01, name):
     run_evaluation([run], episodes=1, out_dir=str(tmp_path / "evaluation"), figures=False)
     row = (tmp_path / "evaluation" / "results.md").read_text().splitlines()[-1]
     ocp = result["ocp"][result["model"]]
-    assert row.startswith(f"| {name} |")
+    assisted = "assist" in name
+    assert row.startswith(f"| {name} (assisted) |" if assisted else f"| {name} |")
+    assert ("% at cap" in row) == assisted
+    if assisted:  # the assist's figures, per pelvis actuator, in every assisted record
+        a = result["summary"]["assist"]
+        assert set(a["mean_abs"]) == {"pelvis_tx", "pelvis_ty", "pelvis_tilt"}
+        assert set(a["mean_abs_bw_pct"]) == {"pelvis_tx", "pelvis_ty"}
     assert f"| {ocp['mean_q_rmse_deg']:.2f} / {ocp['mean_tau_rmse']:.2f}" in row
     assert ("(hat2d) |" in row) == (result["model"] == "MTG")
 
@@ -305,3 +311,20 @@ def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, sub
         if terminated or truncated:
             break
     assert np.mean(err_l) < 0.2 * np.mean(err_u)
+
+
+def test_assist_stats_count_forces_against_body_weight_and_the_cap():
+    from mtg_envs.rl.evaluation import assist_stats
+
+    bw = 700.0
+    peak = np.array([1000.0, 2000.0, 500.0])
+    forces = np.array([[0.0, 100.0, 10.0], [-300.0, 2000.0, -500.0], [100.0, -200.0, 0.0],
+                       [1000.0, 0.0, 0.0]])
+    s = assist_stats(forces, peak, bw)
+    assert s["mean_abs"] == pytest.approx({"pelvis_tx": 350.0, "pelvis_ty": 575.0,
+                                           "pelvis_tilt": 127.5})
+    assert s["mean_abs_bw_pct"]["pelvis_ty"] == pytest.approx(100 * 575.0 / 700.0)
+    # > 175 N (25 % of 700): tx 300, 1000 -> 2 of 4; ty 2000, 200 -> 2 of 4
+    assert s["share_above_25bw"] == pytest.approx({"pelvis_tx": 0.5, "pelvis_ty": 0.5})
+    assert s["share_at_cap"] == pytest.approx({"pelvis_tx": 0.25, "pelvis_ty": 0.25,
+                                               "pelvis_tilt": 0.25})

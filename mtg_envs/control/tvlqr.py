@@ -74,10 +74,13 @@ def periodic_lqr(A, B, Q, R, tol: float = 1e-8, max_sweeps: int = 50):
 
 
 #: Default state weights, per unit: 1/(tolerated error)^2.
-#: Chosen on GaitTrackTorque-v0's episodes of seeds 200-219 without the lookahead
-#: (``mtg-envs control-gait`` reports on seeds 1000 on): the best of the grid tried.
+#: Chosen on seeds 200-219 (GaitTrackTorque-v0, without the lookahead) and 200-209
+#: (GaitTrackMTG-v0, fitted table); ``mtg-envs control-gait`` reports on seeds 1000 on.
 DEFAULT_TOLERANCE = {"angle": np.radians(8.0), "pelvis_position": 0.02, "angular_rate": 2.0,
                      "pelvis_rate": 0.2, "pelvis_tx": 0.2, "activation": 1.0}
+#: Default action tolerance (fraction of each action's half range) per actuation, chosen
+#: as above: the fitted MTGs need the looser 0.4 (0.2: 8 of 10 full, 0.1: 5 of 10).
+DEFAULT_ACTION_TOLERANCE = {"TD": 0.2, "MTG": 0.4}
 
 
 class CycleLQR:
@@ -89,11 +92,12 @@ class CycleLQR:
         nominal_u: ``(N, m)`` nominal actions (env units).
         tolerance: dict overriding :data:`DEFAULT_TOLERANCE` (state error per unit that
             costs as much as an action error of ``action_tolerance``).
-        action_tolerance: action error per unit of the action's half range.
+        action_tolerance: action error per unit of the action's half range (default
+            :data:`DEFAULT_ACTION_TOLERANCE` of the env's actuation).
     Build one with :meth:`from_ocp`; :attr:`stats` holds the time spent and the sweeps.
     """
 
-    def __init__(self, env, nominal_x, nominal_u, tolerance=None, action_tolerance=0.2,
+    def __init__(self, env, nominal_x, nominal_u, tolerance=None, action_tolerance=None,
                  lookahead: bool = True):
         base = env.unwrapped
         self.env = env
@@ -104,6 +108,8 @@ class CycleLQR:
             raise ValueError(f"the nominal needs one row per reference frame ({N}), got "
                              f"{self.x_nom.shape[0]} states and {self.u_nom.shape[0]} actions")
         tol = {**DEFAULT_TOLERANCE, **(tolerance or {})}
+        if action_tolerance is None:
+            action_tolerance = DEFAULT_ACTION_TOLERANCE["MTG" if base.n_mtg else "TD"]
         self._low, self._high = base._action_low, base._action_high
         self.lookahead = bool(lookahead)
         t0 = time.perf_counter()

@@ -251,6 +251,20 @@ class _GaitTrackEnv(MTGMujocoEnv):
         return self.ref.frame(self._step_index)
 
     @property
+    def assist(self) -> bool:
+        """Whether the pelvis residual actuators (tx, ty, tilt) are on."""
+        return self._assist
+
+    @property
+    def assist_peak(self) -> np.ndarray:
+        """The residual actuators' peaks: N, N, N m (pelvis tx, ty, tilt)."""
+        return self._residual_peak.copy()
+
+    def assist_force(self) -> np.ndarray:
+        """The residual actuators' forces over the last physics step: N, N, N m."""
+        return self.data.actuator_force[self._residual_ids].copy()
+
+    @property
     def steps_per_cycle(self) -> int:
         """Env steps of one reference gait cycle."""
         return self.ref.n

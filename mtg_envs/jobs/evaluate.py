@@ -187,6 +187,9 @@ def _aggregate(results):
                                                               "max_mean_joint_rmse_deg")}
         out["target_met"] = [r["target"]["met"] for r in results]
         out["steps_to_criterion"] = [r["target"]["steps_to_criterion"] for r in results]
+        if "assist" in s[0]:  # what the pelvis residual actuators did, mean over the seeds
+            out["assist"] = {part: {n: float(np.mean([x["assist"][part][n] for x in s]))
+                                    for n in s[0]["assist"][part]} for part in s[0]["assist"]}
     return out
 
 
@@ -221,6 +224,8 @@ def _print_group(name, results, agg):
         if ends:
             print("  episodes ended early by: " + ", ".join(f"{k} ({v})" for k, v in
                                                          sorted(ends.items())))
+        if "assist" in agg:
+            print("  " + assist_text(agg["assist"]))
         print(f"  mean joint RMSE: {fmt(agg['mean_joint_rmse_deg'], ' deg')}, torque RMSE "
               f"{fmt(agg['mean_joint_torque_rmse'], ' N m')}; OCP TD "
               f"{agg['ocp']['TD']['mean_q_rmse_deg']:.2f} deg / "
@@ -283,6 +288,18 @@ def run_evaluation(run_dirs, episodes=None, out_dir="out/evaluate", seed=EVAL_SE
     return summary
 
 
+def assist_text(a) -> str:
+    """One line of what an assisted row's pelvis residual actuators did."""
+    parts = []
+    for n in ("pelvis_tx", "pelvis_ty", "pelvis_tilt"):
+        unit = "N m" if n == "pelvis_tilt" else "N"
+        bw = (f" ({a['mean_abs_bw_pct'][n]:.0f} % BW, {100 * a['share_above_25bw'][n]:.0f} % "
+              f"of steps > 25 % BW)" if n in a["mean_abs_bw_pct"] else "")
+        parts.append(f"{n[7:]} {a['mean_abs'][n]:.0f} {unit}{bw}, "
+                     f"{100 * a['share_at_cap'][n]:.0f} % at cap")
+    return "assist: mean |force| " + "; ".join(parts)
+
+
 def results_markdown(summary) -> str:
     """The evaluated configurations as Markdown tables (the README's RL rows)."""
     def pm(st, fmt="{:.3f}"):
@@ -306,11 +323,13 @@ def results_markdown(summary) -> str:
             ocp = a["ocp"][a["model"]]
             ocp_text = f"{ocp['mean_q_rmse_deg']:.2f} / {ocp['mean_tau_rmse']:.2f}" + (
                 f" ({ocp['table']})" if ocp.get("table") else "")
-            gait.append(f"| {name} | {pm(a['full_fraction'], '{:.0%}')} | "
+            label = f"{name} (assisted)" if "assist" in a else name
+            assist = assist_text(a["assist"])[len("assist: "):] if "assist" in a else "none"
+            gait.append(f"| {label} | {pm(a['full_fraction'], '{:.0%}')} | "
                         f"{pm(a['cycles'], '{:.1f}')} | {pm(a['mean_joint_rmse_deg'], '{:.2f}')}"
                         f" | {pm(a['mean_joint_torque_rmse'], '{:.1f}')} | {ocp_text} | "
-                        f"{sum(a['target_met'])} of {len(a['target_met'])}; {steps} | {runs} | "
-                        f"{budget} |")
+                        f"{sum(a['target_met'])} of {len(a['target_met'])}; {steps} | {assist} | "
+                        f"{runs} | {budget} |")
     out = []
     if pend:
         out += ["| configuration | RL cost / OCP optimum per task | mean abs final angle error "
@@ -319,8 +338,9 @@ def results_markdown(summary) -> str:
     if gait:
         out += ["| configuration | episodes at the time limit | gait cycles | mean joint RMSE "
                 "[deg] | torque RMSE [N m] | OCP of the same model, full cycle [deg / N m] | target "
-                "met; steps to it | runs (seeds) | steps, training wall per run |",
-                "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+                "met; steps to it | assist (pelvis residual actuators) | runs (seeds) | steps, "
+                "training wall per run |",
+                "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
                 *gait, ""]
     return "\n".join(out)
 

@@ -12,7 +12,8 @@ episode:
 * gait: ``tracking_rmse_deg`` and ``tracking_rmse_m`` (thesis eq. 9 over the episode),
   ``torque_rmse`` (N m, against the trial's ID), ``full`` (it reached the time limit),
   ``cycles`` (gait cycles walked: steps over the reference cycle's steps), and the
-  trajectory (``t``, ``qpos``, ``qpos_ref``, ``ref_index``: the reference frame).
+  trajectory (``t``, ``qpos``, ``qpos_ref``, ``ref_index``: the reference frame);
+  with ``assist``, what the pelvis residual actuators did (:func:`assist_stats`).
 
 :func:`summarise` turns records into means and spreads.
 """
@@ -39,6 +40,28 @@ class Policy:
         return self.model.predict(obs, deterministic=self.deterministic)[0]
 
 
+#: The share of steps whose assist force is above this fraction of body weight.
+ASSIST_BW_FRACTION = 0.25
+ASSIST_NAMES = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
+
+
+def assist_stats(forces, peak, body_weight_n: float) -> dict:
+    """What the assist did over an episode: ``forces`` ``(steps, 3)`` of the pelvis
+    residual actuators (N, N, N m), their ``peak`` and the body weight (N). Per actuator:
+    mean |force| (and, tx and ty, in % body weight), the share of steps above
+    ASSIST_BW_FRACTION of body weight (tx, ty), the share at the cap (>= 99.9 % of it)."""
+    f = np.abs(np.asarray(forces, float).reshape(-1, 3))
+    out = {"mean_abs": {}, "mean_abs_bw_pct": {}, "share_above_25bw": {}, "share_at_cap": {}}
+    for k, name in enumerate(ASSIST_NAMES):
+        out["mean_abs"][name] = float(f[:, k].mean())
+        out["share_at_cap"][name] = float(np.mean(f[:, k] >= 0.999 * peak[k]))
+        if name != "pelvis_tilt":  # a moment, N m: no share of body weight
+            out["mean_abs_bw_pct"][name] = float(100 * f[:, k].mean() / body_weight_n)
+            out["share_above_25bw"][name] = float(np.mean(
+                f[:, k] > ASSIST_BW_FRACTION * body_weight_n))
+    return out
+
+
 def _is_gait(env) -> bool:
     return hasattr(env.unwrapped, "steps_per_cycle")
 
@@ -52,6 +75,11 @@ def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_lis
     records = []
     gait = _is_gait(env)
     base = env.unwrapped
+    assisted = gait and base.assist
+    if assisted:
+        from ..ocp.tracking import body_weight
+
+        weight = body_weight(base.model)
     for k in range(episodes):
         options = options_list[k % len(options_list)] if options_list else None
         obs, info = env.reset(seed=seed + k, options=options)
@@ -60,6 +88,7 @@ def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_lis
         traj = {"t": [], "q": [], "qdot": [], "action": [], "qpos": [], "qpos_ref": [],
                 "ref_index": []}
         costs = {}
+        assist = []
         done = False
         while not done:
             action = policy(obs)
@@ -68,6 +97,8 @@ def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_lis
             rec["length"] += 1
             done = terminated or truncated
             if gait:
+                if assisted:
+                    assist.append(base.assist_force())
                 if keep_trajectories:
                     traj["t"].append(base.data.time)
                     traj["qpos"].append(base.data.qpos.copy())
@@ -89,6 +120,8 @@ def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_lis
             rec["full"] = bool(truncated and not terminated)  # the env's own time limit
             rec["termination"] = info.get("termination") if terminated else None
             rec["cycles"] = rec["length"] / base.steps_per_cycle
+            if assisted:
+                rec["assist"] = assist_stats(assist, base.assist_peak, weight)
             for key in ("tracking_rmse_deg", "tracking_rmse_m", "torque_rmse"):
                 if key in info:
                     rec[key] = dict(info[key])
@@ -131,6 +164,10 @@ def summarise(records: list[dict]) -> dict:
         out["cycles"] = _mean_std([r["cycles"] for r in records])
         ended = [str(r.get("termination")) for r in records if r.get("termination")]
         out["terminations"] = {k: ended.count(k) for k in sorted(set(ended))}
+        if "assist" in records[0]:  # each figure averaged over the episodes
+            out["assist"] = {part: {n: float(np.mean([r["assist"][part][n] for r in records]))
+                                    for n in records[0]["assist"][part]}
+                             for part in records[0]["assist"]}
         for key in ("tracking_rmse_deg", "tracking_rmse_m", "torque_rmse"):
             rows = [r[key] for r in records if key in r]
             if rows:

@@ -97,6 +97,13 @@ def test_header_counts_are_advisory_as_in_opensim(tmp_path):
         s = read_storage(p)
     assert any("nColumns=4" in str(x.message) for x in w)
     assert s.values.shape == (1, 2)
+    # the old header's "datarows N" (OpenSim's Hamner GRF file: 901 said, 601 held)
+    old = tmp_path / "old.mot"
+    old.write_text("name old.mot\ndatacolumns 3\ndatarows 5\nrange 0 1\nendheader\n"
+                   "time\ta\tb\n0\t1\t2\n0.1\t3\t4\n")
+    with pytest.warns(StorageWarning, match="datarows=5 but the file has 2 data rows"):
+        s = read_storage(old)
+    assert s.values.tolist() == [[1, 2], [3, 4]]
 
 
 def test_tab_labels_over_space_rows_and_non_utf8(tmp_path):

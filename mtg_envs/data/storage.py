@@ -10,7 +10,8 @@ Both header versions are read:
 
 The column row and data rows may be tab- or space-separated, independently (labels
 separated by tabs over rows separated by spaces are read, as OpenSim reads them).
-``nRows`` and ``nColumns`` are advisory, as in OpenSim: a mismatch is a
+``nRows`` and ``nColumns`` (or the older ``datarows N`` / ``datacolumns N`` lines) are
+advisory, as in OpenSim: a mismatch is a
 :class:`StorageWarning`, not an error. Every value must be a finite number (a NaN or an
 infinity, ``1_000`` or any other text is an error naming file, line and column).
 Values are returned
@@ -139,11 +140,15 @@ def read_storage(path) -> Storage:
     path = os.fspath(path)
     lines = read_lines(path, StorageFormatError)
     header, title, end = {}, "", None
+    header_words = {}  # old-style "datarows 901" lines
     for i, raw in enumerate(lines):
         text = raw.strip()
         if text.lower() == "endheader":
             end = i
             break
+        words = text.split()
+        if len(words) == 2 and words[0] in ("datarows", "datacolumns"):
+            header_words[words[0]] = words[1]
         if "=" in text:
             key, _, value = text.partition("=")
             header[key.strip()] = value.strip()
@@ -194,9 +199,14 @@ def read_storage(path) -> Storage:
         rows.append(row)
     data = np.array(rows, dtype=float).reshape(len(rows), len(labels))
 
-    for key, actual, what in (("nRows", len(rows), "data rows"),
-                              ("nColumns", len(labels), "column labels")):
-        if key in header and _advisory_int(header[key]) != actual:
+    # nRows / nColumns, or the older datarows / datacolumns (e.g. the Hamner GRF file)
+    for keys, actual, what in ((("nRows", "datarows"), len(rows), "data rows"),
+                               (("nColumns", "datacolumns"), len(labels), "column labels")):
+        key = next((k for k in keys if k in header), None)
+        if key is None and keys[1] in header_words:
+            key = keys[1]
+            header[key] = header_words[key]
+        if key is not None and _advisory_int(header[key]) != actual:
             warnings.warn(f"{path}: header says {key}={header[key]} but the file has {actual} "
                           f"{what}; read as the file is (OpenSim treats the counts as "
                           "advisory)", StorageWarning, stacklevel=2)

@@ -123,8 +123,9 @@ def _main(argv=None) -> int:
     gid.add_argument("--out", default="out/gait_id", help="output folder")
     gid.add_argument("--model", default="hat2d.xml",
                      help="MJCF of the HAT model (e.g. convert-osim's output)")
-    gid.add_argument("--trial", nargs=4, metavar=("IK", "GRF", "LOADS_XML", "ID"),
-                     help="another trial: coordinates, GRF, ExternalLoads .xml and ID files")
+    gid.add_argument("--trial", nargs="+", metavar="FILE",
+                     help="another trial: coordinates, GRF, ExternalLoads .xml and, if it "
+                          "has one, ID files (without: our ID's pelvis residuals)")
     gid.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"),
                      help="a time window, s (None: the first right gait cycle, or the "
                           "whole trial if it holds none)")
@@ -369,6 +370,9 @@ def _main(argv=None) -> int:
     elif args.command == "gait-id":
         from .jobs.gait_report import run_gait_id
 
+        if args.trial is not None and len(args.trial) not in (3, 4):
+            raise UserError(f"--trial takes 3 or 4 files (IK GRF LOADS_XML [ID]), got "
+                            f"{len(args.trial)}")
         for path in [args.model] + list(args.trial or []):
             if path != "hat2d.xml" and not os.path.isfile(path):
                 raise UserError(f"{path}: no such file")

@@ -59,6 +59,21 @@ def test_gait_id_report(tmp_path, capsys, subject01):
     assert (tmp_path / "gait_id.png").stat().st_size > 10000
 
 
+def test_gait_id_without_an_id_file_reports_our_residuals(tmp_path, capsys, subject01):
+    """A trial given without its ID file: our ID's pelvis residuals instead of a comparison
+    (subject01's files, the ID file left out: the residuals are small, as the GRF explain
+    the motion)."""
+    args = [subject01[n] for n in ("subject01_walk_IK.mot", "subject01_walk_grf.mot",
+                                   "subject01_walk_grf.xml")]
+    assert main(["gait-id", "--trial", *args, "--out", str(tmp_path)]) == 0
+    assert "no ID file" in capsys.readouterr().out
+    result = json.loads((tmp_path / "gait_id.json").read_text())
+    assert "rmse" not in result and result["torque_source"].startswith("mtg_envs inverse")
+    assert set(result["residuals"]) == {"pelvis_tx", "pelvis_ty", "pelvis_tilt"}
+    assert result["residuals"]["pelvis_ty"]["rms"] < 100.0  # N, about 14 % of body weight
+    assert result["torques"]["knee_angle_r"]["max_abs"] > 20.0
+
+
 def test_data_fetch_with_setting_verifies_local_folder(subject01, capsys):
     assert main(["data", "fetch"]) == 0
     assert "checksums ok" in capsys.readouterr().out
@@ -137,6 +152,7 @@ def test_jobs_degrade_without_matplotlib(tmp_path, monkeypatch, capsys):
     (["track-contact", "--models", "TD", "MTG-fitted"], "needs --fitted-table"),
     (["control-gait", "--model", "MTG-fitted"], "needs --fitted-table"),
     (["control-gait", "--model", "PD"], "unknown --model 'PD'"),
+    (["gait-id", "--trial", "ik.mot", "grf.mot"], "--trial takes 3 or 4 files"),
     (["control-gait", "--episodes", "0"], "--episodes must be at least 1"),
     (["control-gait", "--model", "MTG-fitted", "--fitted-table", "/no/table.json"],
      "no such file"),

@@ -172,3 +172,39 @@ def test_half_cycle_runs_from_one_heel_strike_to_the_other_foots(trial):
         trial.half_cycle("pelvis")
     with pytest.raises(ValueError, match="none number 9"):
         trial.half_cycle("calcn_r", index=9)
+
+
+def test_a_trial_without_an_id_file_gets_our_inverse_dynamics_everywhere(subject01):
+    """Without an ID file the library's own ID (RNEA with the trial's GRF) becomes the
+    trial's torques, in tracking and in the env's torque reference, and says so; on
+    subject01 it is within about 1 N m of OpenSim's ID (the joints)."""
+    import mujoco
+
+    from mtg_envs.assets_path import asset_path
+    from mtg_envs.data import GaitTrial, subject01_trial
+    from mtg_envs.dynamics.trial_id import (OWN_ID_SOURCE, in_model_coordinates,
+                                            with_inverse_dynamics)
+    from mtg_envs.envs.reference import CyclicReference
+    from mtg_envs.ocp import track
+
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    with_file = subject01_trial()
+    assert with_file.torque_source == "OpenSim ID file (subject01_walk_ID.sto)"
+    assert with_inverse_dynamics(with_file, model) is with_file
+    bare = GaitTrial.from_files(subject01["subject01_walk_IK.mot"],
+                                subject01["subject01_walk_grf.mot"],
+                                subject01["subject01_walk_grf.xml"])
+    assert bare.id_torques is None and bare.torque_source is None
+    ours = with_inverse_dynamics(bare, model)
+    assert ours.torque_source == OWN_ID_SOURCE and ours.in_model_coordinates
+    theirs = in_model_coordinates(with_file, model)
+    joints = [ours.coordinate_names.index(j) for j in ("hip_flexion_r", "knee_angle_r",
+                                                        "ankle_angle_r", "lumbar_extension")]
+    err = np.sqrt(np.mean((ours.id_torques[:, joints] - theirs.id_torques[:, joints]) ** 2, 0))
+    assert err.max() < 2.0, err
+    window = bare.gait_cycle("calcn_r", fraction=0.25)
+    res = track(window, model, "TD")
+    assert res.success and res.torque_source == OWN_ID_SOURCE
+    assert res.summary()["torque_source"] == OWN_ID_SOURCE
+    ref = CyclicReference(bare.gait_cycle("calcn_r"), model, 0.008)
+    assert ref.tau is not None and ref.torque_source == OWN_ID_SOURCE

@@ -18,6 +18,8 @@ All vectors are in OpenSim's ground frame (x forward, y up, z right).
 
 from __future__ import annotations
 
+import os
+
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -62,8 +64,10 @@ class GaitTrial:
         coordinate_names: OpenSim coordinate names, the column order of q.
         q, qdot, qddot: coordinates (rad or m), their velocities and accelerations.
         loads: ``{body: FootLoad}`` (e.g. ``calcn_r``, ``calcn_l``).
-        id_torques: ``(n, ncoord)`` generalized forces of an OpenSim ID file (N m / N),
-            or None.
+        id_torques: ``(n, ncoord)`` generalized forces (N m / N) of an OpenSim ID file,
+            or of the library's own inverse dynamics where the trial has none
+            (:func:`mtg_envs.dynamics.trial_id.with_inverse_dynamics`), or None.
+        torque_source: where ``id_torques`` came from (None without them).
         events: ``{body: GaitEvents}`` found on the raw GRF.
         threshold: vertical force threshold of the events, N.
         in_model_coordinates: the coordinates were mapped onto a model's joints.
@@ -82,6 +86,7 @@ class GaitTrial:
     #: set by :func:`mtg_envs.dynamics.trial_id.in_model_coordinates`: the coordinates are
     #: those of a model (its joints' names, order and signs), not the files'
     in_model_coordinates: bool = False
+    torque_source: str | None = None
 
     @classmethod
     def from_files(cls, coordinates, grf, external_loads, inverse_dynamics=None, *,
@@ -149,7 +154,9 @@ class GaitTrial:
             id_torques = np.column_stack(cols_)
         return cls(name=name or str(coordinates), time=t, coordinate_names=names, q=q,
                    qdot=qdot, qddot=qddot, loads=loads, id_torques=id_torques, events=events,
-                   threshold=threshold)
+                   threshold=threshold,
+                   torque_source=None if id_torques is None else
+                   f"OpenSim ID file ({os.path.basename(str(inverse_dynamics))})")
 
     def in_belt_frame(self, speed: float) -> "GaitTrial":
         """The trial seen from a treadmill's belt running backwards at ``speed`` m/s:

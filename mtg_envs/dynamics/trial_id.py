@@ -5,7 +5,8 @@ through the model's coordinate map for a model reduced to the planar HAT:
 :func:`in_model_coordinates`) and its ground reactions (OpenSim ground frame) into MuJoCo's world frame with the
 converter's rotation, then evaluates :func:`~mtg_envs.dynamics.rnea.inverse_dynamics`
 on every frame. ``compare_with_opensim`` gives the RMSE (thesis eq. 9) against the
-trial's OpenSim ID torques.
+trial's OpenSim ID torques; ``with_inverse_dynamics`` makes our ID a trial's torques
+where it has no ID file.
 """
 
 from __future__ import annotations
@@ -90,6 +91,24 @@ def trial_inverse_dynamics(trial, model: mujoco.MjModel) -> np.ndarray:
     tau = mapped(trial.q[:, cols].T, trial.qdot[:, cols].T, trial.qddot[:, cols].T,
                  np.hstack(list(F)), np.hstack(list(P)), np.hstack(list(T)))
     return np.asarray(tau).T
+
+
+#: ``GaitTrial.torque_source`` of torques from :func:`with_inverse_dynamics`.
+OWN_ID_SOURCE = "mtg_envs inverse dynamics (RNEA on the model with the trial's GRF; no ID file)"
+
+
+def with_inverse_dynamics(trial, model: mujoco.MjModel):
+    """The trial with torques: as it is if it has an OpenSim ID file's, else in the
+    model's coordinates with our inverse dynamics on ``model`` as ``id_torques`` (the
+    pelvis columns are then the residual forces and moment the GRF leave, N and N m)
+    and ``torque_source`` saying so."""
+    from dataclasses import replace
+
+    if trial.id_torques is not None:
+        return trial
+    trial = in_model_coordinates(trial, model)
+    return replace(trial, id_torques=trial_inverse_dynamics(trial, model),
+                   torque_source=OWN_ID_SOURCE)
 
 
 def rmse(x, ref, axis=0):

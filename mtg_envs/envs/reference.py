@@ -20,7 +20,8 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from ..dynamics.belt import belt_speed
-from ..dynamics.trial_id import check_in_joint_ranges, dof_order, in_model_coordinates
+from ..dynamics.trial_id import (check_in_joint_ranges, dof_order, in_model_coordinates,
+                                 with_inverse_dynamics)
 
 
 class CyclicReference:
@@ -36,7 +37,9 @@ class CyclicReference:
     def __init__(self, cycle, model: mujoco.MjModel, dt: float, feet=("calcn_r", "calcn_l"),
                  ground_speed="auto", load=200.0, cyclic=True):
         self.cyclic = bool(cyclic)
-        cycle = in_model_coordinates(cycle, model)
+        # the torque reference: the trial's ID file's, or our ID where it has none
+        cycle = with_inverse_dynamics(in_model_coordinates(cycle, model), model)
+        self.torque_source = cycle.torque_source
         cols = dof_order(cycle, model)
         check_in_joint_ranges(cycle.q[:, cols], cycle.time, model)
         t = cycle.time - cycle.time[0]

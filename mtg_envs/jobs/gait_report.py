@@ -2,7 +2,8 @@
 
 ``mtg-envs gait-id`` runs it: our CasADi inverse dynamics of the model (default
 ``assets/hat2d.xml``) with the trial's coordinates (6 Hz zero-lag low-pass) and measured
-GRF, against OpenSim's ID results of the trial (default subject01), over the first full
+GRF, against OpenSim's ID results of the trial (default subject01; a trial without an ID
+file: the pelvis residuals our ID leaves, and the joint torques), over the first full
 right-foot gait cycle, or the ``window`` given, or (a trial without a full cycle) the
 whole trial. Prints the RMSE per coordinate (thesis eq. 9), writes ``gait_id.json`` and
 ``gait_id.png`` (coordinates, our torques beside OpenSim's, GRF, with the gait events).
@@ -24,7 +25,7 @@ from ..dynamics.trial_id import dof_order
 
 def run_gait_id(out_dir="out/gait_id", xml_file="hat2d.xml", plot=True, trial_files=None,
                 window=None) -> dict:
-    """``trial_files``: ``(coordinates, grf, external_loads, inverse_dynamics)`` paths of
+    """``trial_files``: ``(coordinates, grf, external_loads[, inverse_dynamics])`` paths of
     another trial (OpenSim formats); ``window``: ``(t0, t1)`` in s."""
     from ..data import GaitTrial
     from ..dynamics.trial_id import in_model_coordinates
@@ -44,17 +45,36 @@ def run_gait_id(out_dir="out/gait_id", xml_file="hat2d.xml", plot=True, trial_fi
             cycle, which = full, "whole trial (no full right gait cycle)"
     full = in_model_coordinates(full, model)
     cycle = in_model_coordinates(cycle, model)
-    errors = compare_with_opensim(cycle, model)
-    print(f"{label}, {which} {cycle.time[0]:.3f}-{cycle.time[-1]:.3f} s "
-          f"({len(cycle.time)} frames), model {xml_file}: RMSE of our ID against OpenSim's")
-    for name, e in errors.items():
-        unit = "N" if name in ("pelvis_tx", "pelvis_ty") else "N m"
-        print(f"  {name:18s} {e:7.3f} {unit}")
     os.makedirs(out_dir, exist_ok=True)
     result = {"window_s": [float(cycle.time[0]), float(cycle.time[-1])],
-              "frames": len(cycle.time), "rmse": errors,
+              "frames": len(cycle.time),
               "events": {k: {"heel_strikes": v.heel_strikes, "toe_offs": v.toe_offs}
                          for k, v in full.events.items()}}
+    head = (f"{label}, {which} {cycle.time[0]:.3f}-{cycle.time[-1]:.3f} s "
+            f"({len(cycle.time)} frames), model {xml_file}")
+    if cycle.id_torques is not None:
+        errors = compare_with_opensim(cycle, model)
+        print(f"{head}: RMSE of our ID against OpenSim's")
+        for name, e in errors.items():
+            unit = "N" if name in ("pelvis_tx", "pelvis_ty") else "N m"
+            print(f"  {name:18s} {e:7.3f} {unit}")
+        result["rmse"] = errors
+        result["torque_source"] = cycle.torque_source
+    else:  # no ID file: what our ID leaves at the pelvis is what the data do not explain
+        ours = trial_inverse_dynamics(cycle, model)
+        names = [model.joint(j).name for j in range(model.njnt)]
+        print(f"{head}: no ID file; our ID's pelvis residuals (the loads the GRF leave "
+              "unexplained) and joint torques")
+        result["residuals"], result["torques"] = {}, {}
+        for i, name in enumerate(names):
+            col = ours[:, i]
+            entry = {"rms": float(np.sqrt(np.mean(col ** 2))), "max_abs": float(np.abs(col).max())}
+            unit = "N" if name in ("pelvis_tx", "pelvis_ty") else "N m"
+            (result["residuals"] if name.startswith("pelvis") else result["torques"])[name] = entry
+            print(f"  {name:18s} RMS {entry['rms']:8.2f} {unit}, max {entry['max_abs']:8.2f} {unit}")
+        from ..dynamics.trial_id import OWN_ID_SOURCE
+
+        result["torque_source"] = OWN_ID_SOURCE
     with open(os.path.join(out_dir, "gait_id.json"), "w") as f:
         json.dump(result, f, indent=2)
     if plot:
@@ -89,7 +109,8 @@ def plot_gait_cycle(full, cycle, model, path, title="subject01 right gait cycle"
         c = cycle.column(joint)
         axes[0, k].plot(t, np.degrees(cycle.q[:, c]), color="k")
         axes[0, k].set_title(joint)
-        axes[1, k].plot(t, cycle.id_torques[:, cols[i]], "k--", label="OpenSim ID")
+        if cycle.id_torques is not None:
+            axes[1, k].plot(t, cycle.id_torques[:, cols[i]], "k--", label="OpenSim ID")
         axes[1, k].plot(t, ours[:, i], color="tab:red", label=f"ours ({model_name})")
     axes[0, 0].set_ylabel("angle [deg]")
     axes[1, 0].set_ylabel("torque [N m]")

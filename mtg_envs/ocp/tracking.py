@@ -50,7 +50,8 @@ import numpy as np
 
 from ..dynamics import inverse_dynamics
 from ..dynamics.belt import belt_speed
-from ..dynamics.trial_id import check_in_joint_ranges, dof_order, in_model_coordinates, rmse
+from ..dynamics.trial_id import (check_in_joint_ranges, dof_order, in_model_coordinates, rmse,
+                                 with_inverse_dynamics)
 from ..models.osim_to_mjcf import R_WORLD
 from ..mtg import HAT2D, MTGOptions, activations_for, expand, joint_torques
 from . import checks
@@ -109,6 +110,7 @@ class TrackingResult:
     grf_exp: np.ndarray | None = None   # the measured GRF at the same points
     grf_rmse_bw: dict | None = None     # per foot and axis (x, z), % body weight
     ground_speed: float = 0.0           # with contact: the belt's speed of a treadmill trial, m/s
+    torque_source: str | None = None    # where tau_exp came from (GaitTrial.torque_source)
 
     @property
     def success(self) -> bool:
@@ -133,7 +135,7 @@ class TrackingResult:
                 "tau_rmse_Nm": self.tau_rmse, "mean_q_rmse_deg": self.mean_q_rmse_deg,
                 "mean_tau_rmse_Nm": self.mean_tau_rmse, "pelvis_rmse_m": self.pelvis_rmse_m,
                 "pelvis_tilt_rmse_deg": self.pelvis_tilt_rmse_deg,
-                "grf_rmse_bw": self.grf_rmse_bw,
+                "grf_rmse_bw": self.grf_rmse_bw, "torque_source": self.torque_source,
                 "max_path_residual": float(np.abs(self.solution.extra.get(
                     "path_residual", np.zeros(1))).max())}
 
@@ -142,7 +144,8 @@ class TrackingData:
     """The experimental data of a window, mapped to the model, at any horizon fraction."""
 
     def __init__(self, cycle, model: mujoco.MjModel, mtgs=HAT2D):
-        cycle = in_model_coordinates(cycle, model)
+        # the torques tracked (tau_exp): the trial's ID file's, or our ID where it has none
+        cycle = with_inverse_dynamics(in_model_coordinates(cycle, model), model)
         self.mtgs = mtgs
         self.cycle = cycle
         cols = dof_order(cycle, model)
@@ -163,8 +166,7 @@ class TrackingData:
         check_in_joint_ranges(self.q, cycle.time, model)
         self.qdot = cycle.qdot[:, cols]
         self.qddot = cycle.qddot[:, cols]
-        if cycle.id_torques is None:
-            raise ValueError("tracking needs the trial's inverse-dynamics torques (tau_exp)")
+        self.torque_source = cycle.torque_source
         self.tau = cycle.id_torques[:, cols][:, self.joint_dofs]
         self.bodies = tuple(cycle.loads)
         loads = []
@@ -511,7 +513,8 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     res = TrackingResult(model=kind, solution=sol, q_rmse_deg=q_rmse, tau_rmse=tau_rmse, q=q,
                          tau=tau, q_exp=q_exp, tau_exp=tau_exp, time=t,
                          coordinate_names=tuple(data.names), joint_names=tuple(data.joints),
-                         pelvis_rmse_m=pelvis, pelvis_tilt_rmse_deg=pelvis_tilt)
+                         pelvis_rmse_m=pelvis, pelvis_tilt_rmse_deg=pelvis_tilt,
+                         torque_source=data.torque_source)
     if kind == "MTG":
         res.mtg_torques = sol.extra["mtg"]
         res.activations = sol.x[:, 2 * nq:]

@@ -38,3 +38,20 @@ def gait2354():
             pytest.fail(f"CI needs the gait2354 example files in {folder}")
         pytest.skip(f"gait2354 example files not in {folder}")
     return paths
+
+
+@pytest.fixture(scope="session")
+def hamner():
+    """Paths of the Hamner 2010 running example (subject02): the folder beside the
+    subject01 data's (``../shared/data/opensim-hamner2010-running``, see SOURCE.md)."""
+    from mtg_envs.data import data_dir
+
+    folder = os.path.join(os.path.dirname(data_dir()), "opensim-hamner2010-running")
+    names = ("subject02_scaled.osim", "subject02_running_ik.mot", "subject02_running_grf.mot",
+             "subject02_running_grf.xml")
+    paths = {n: os.path.join(folder, n) for n in names}
+    if not all(os.path.isfile(p) for p in paths.values()):
+        if os.environ.get("CI"):
+            pytest.fail(f"CI needs the Hamner running files in {folder}")
+        pytest.skip(f"Hamner running files not in {folder}")
+    return paths

@@ -1,0 +1,51 @@
+"""A second subject and motion: OpenSim's Hamner 2010 running example (subject02), which
+has no ID file. Read with its old GRF header, reduced to the planar HAT, its torques from
+our inverse dynamics, tracked by the OCP."""
+
+import warnings
+
+import mujoco
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="module")
+def running(hamner, tmp_path_factory):
+    from mtg_envs.data import GaitTrial
+    from mtg_envs.data.storage import StorageWarning
+    from mtg_envs.models import convert
+
+    out = tmp_path_factory.mktemp("subject02")
+    convert(hamner["subject02_scaled.osim"], str(out))
+    with pytest.warns(StorageWarning, match="datarows=901 but the file has 601"):
+        trial = GaitTrial.from_files(hamner["subject02_running_ik.mot"],
+                                     hamner["subject02_running_grf.mot"],
+                                     hamner["subject02_running_grf.xml"])
+    return trial, mujoco.MjModel.from_xml_path(str(out / "hat2d.xml"))
+
+
+def test_running_has_flight_phases_and_its_cycles_are_found(running):
+    trial, _ = running
+    right, left = trial.events["calcn_r"], trial.events["calcn_l"]
+    assert len(right.heel_strikes) >= 10 and len(left.heel_strikes) >= 10
+    cycle = trial.gait_cycle("calcn_r", index=1)
+    duration = cycle.time[-1] - cycle.time[0]
+    assert 0.55 < duration < 0.8  # running: a stride of about 0.65 s
+    fz = np.column_stack([cycle.loads[b].force[:, 1] for b in ("calcn_r", "calcn_l")])
+    flight = np.all(fz < trial.threshold, axis=1)
+    assert 0.1 < flight.mean() < 0.5  # both feet off the ground: running, not walking
+    # stance shorter than half the stride (walking: about 60 %)
+    r = right.heel_strikes[1]
+    off = min(t for t in right.toe_offs if t > r)
+    assert (off - r) / duration < 0.5
+
+
+def test_running_is_tracked_with_our_inverse_dynamics(running):
+    from mtg_envs.dynamics.trial_id import OWN_ID_SOURCE
+    from mtg_envs.ocp import track
+
+    trial, model = running
+    assert trial.id_torques is None
+    res = track(trial.gait_cycle("calcn_r", index=1), model, "TD")
+    assert res.success and res.torque_source == OWN_ID_SOURCE
+    assert res.mean_q_rmse_deg <= 1.0  # the issue's target for TD tracking of running

@@ -34,6 +34,15 @@ def _check_fitted_table(option, models, fitted_table):
         raise UserError(f"{fitted_table}: no such file (run `mtg-envs fit-mtg`)")
 
 
+def _check_trial_files(model, trial):
+    """--model and --trial (3 or 4 files) exist (one line otherwise)."""
+    if trial is not None and len(trial) not in (3, 4):
+        raise UserError(f"--trial takes 3 or 4 files (IK GRF LOADS_XML [ID]), got {len(trial)}")
+    for path in [model] + list(trial or []):
+        if path != "hat2d.xml" and not os.path.isfile(path):
+            raise UserError(f"{path}: no such file")
+
+
 def _registry():
     import gymnasium as gym  # mtg_envs/__init__ has registered the environments
 
@@ -181,6 +190,11 @@ def _main(argv=None) -> int:
                      help="activation at which the MTGs must produce the ID torques")
     fit.add_argument("--no-track", action="store_true",
                      help="identify only (skip the tracking OCPs, about 2 minutes)")
+    fit.add_argument("--trial", nargs="+", metavar="FILE", default=None,
+                     help="another trial: coordinates, GRF, ExternalLoads .xml and, if it "
+                          "has one, ID files (without: our inverse dynamics' torques)")
+    fit.add_argument("--model", default="hat2d.xml",
+                     help="MJCF of the HAT model of that trial (convert-osim's output)")
     ren = sub.add_parser("render", help="GIF of a gait env's reference motion and of a "
                          "policy's rollout")
     ren.add_argument("--env", default="mtg_envs/GaitTrackTorque-v0", help="environment id")
@@ -318,8 +332,14 @@ def _main(argv=None) -> int:
             raise UserError(f"unknown --split {bad[0]!r}; choose from {', '.join(SPLITS)}")
         if not 0 < args.a_max <= 1:
             raise UserError(f"--a-max must be in (0, 1], got {args.a_max}")
+        _check_trial_files(args.model, args.trial)
+        trial = None
+        if args.trial is not None:
+            from .data import GaitTrial
+
+            trial = GaitTrial.from_files(*args.trial)
         run_fit_mtg(args.out, splits=tuple(dict.fromkeys(args.split)), a_max=args.a_max,
-                    track_window=not args.no_track)
+                    track_window=not args.no_track, trial=trial, xml_file=args.model)
     elif args.command == "predict-gait":
         from .jobs.predict_gait import MODELS, run_predict_gait
 
@@ -370,12 +390,7 @@ def _main(argv=None) -> int:
     elif args.command == "gait-id":
         from .jobs.gait_report import run_gait_id
 
-        if args.trial is not None and len(args.trial) not in (3, 4):
-            raise UserError(f"--trial takes 3 or 4 files (IK GRF LOADS_XML [ID]), got "
-                            f"{len(args.trial)}")
-        for path in [args.model] + list(args.trial or []):
-            if path != "hat2d.xml" and not os.path.isfile(path):
-                raise UserError(f"{path}: no such file")
+        _check_trial_files(args.model, args.trial)
         if args.window is not None and not args.window[0] < args.window[1]:
             raise UserError(f"--window must have T0 < T1, got {args.window}")
         run_gait_id(args.out, xml_file=args.model, trial_files=args.trial,

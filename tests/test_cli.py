@@ -153,6 +153,8 @@ def test_jobs_degrade_without_matplotlib(tmp_path, monkeypatch, capsys):
     (["control-gait", "--model", "MTG-fitted"], "needs --fitted-table"),
     (["control-gait", "--model", "PD"], "unknown --model 'PD'"),
     (["gait-id", "--trial", "ik.mot", "grf.mot"], "--trial takes 3 or 4 files"),
+    (["fit-mtg", "--trial", "ik.mot"], "--trial takes 3 or 4 files"),
+    (["fit-mtg", "--trial", "/no/ik.mot", "/no/grf.mot", "/no/loads.xml"], "no such file"),
     (["control-gait", "--episodes", "0"], "--episodes must be at least 1"),
     (["control-gait", "--model", "MTG-fitted", "--fitted-table", "/no/table.json"],
      "no such file"),

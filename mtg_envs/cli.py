@@ -227,6 +227,9 @@ def _main(argv=None) -> int:
                     "policy folders (baselines/policies/<name>)")
     ev.add_argument("--episodes", type=int, default=None,
                     help="evaluation episodes per run (None: the configuration's)")
+    ev.add_argument("--seed", type=int, default=None,
+                    help="first episode seed (default 20000: apart from the training envs' "
+                         "and from the learning curve's 10000 on)")
     ev.add_argument("--out", default="out/evaluate", help="output folder")
     ev.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     args = parser.parse_args(argv)
@@ -311,9 +314,14 @@ def _main(argv=None) -> int:
 
         if args.episodes is not None and args.episodes < 1:
             raise UserError(f"--episodes must be positive, got {args.episodes}")
+        if args.seed is not None and args.seed < 0:
+            raise UserError(f"--seed must be >= 0, got {args.seed}")
         for run in args.runs:
             _check_policy_folder(run)
+        from .rl.training import REPORT_SEED
+
         run_evaluation(args.runs, episodes=args.episodes, out_dir=args.out,
+                       seed=REPORT_SEED if args.seed is None else args.seed,
                        figures=not args.no_figures)
     elif args.command == "reproduce":
         from .jobs.reproduce import run_reproduction

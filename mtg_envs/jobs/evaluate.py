@@ -28,7 +28,7 @@ from collections import defaultdict
 import numpy as np
 
 from ..rl.feedforward import ocp_grf, ocp_mtg_table, tracking_ocp
-from ..rl.training import EVAL_SEED
+from ..rl.training import REPORT_SEED
 
 _OCP_CACHE: dict = {}
 
@@ -92,7 +92,7 @@ def _same_problem_note(config):
     return ""
 
 
-def evaluate_run(run_dir, episodes=None, seed=EVAL_SEED):
+def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED):
     """Records, summary and OCP comparison of one run folder."""
     from ..rl.envs import make_feedforward, make_single_env
     from ..rl.evaluation import Policy, run_episodes, summarise
@@ -246,7 +246,7 @@ def _print_group(name, results, agg):
                 f"{s.get('torque_rmse', {}).get(j, float('nan')):.1f} N m" for j in joints))
 
 
-def run_evaluation(run_dirs, episodes=None, out_dir="out/evaluate", seed=EVAL_SEED,
+def run_evaluation(run_dirs, episodes=None, out_dir="out/evaluate", seed=REPORT_SEED,
                    figures=True):
     """Evaluate folders, print per-configuration tables, write JSON and figures."""
     for d in run_dirs:

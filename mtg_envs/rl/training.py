@@ -28,7 +28,10 @@ import numpy as np
 
 from .config import TrainConfig, load_config, to_toml
 
-EVAL_SEED = 10_000  # evaluation episodes never share seeds with training envs
+EVAL_SEED = 10_000  # the learning curve's episodes (eval.csv): never the training envs' seeds
+#: The reported evaluation's first seed (``mtg-envs evaluate``): apart from the training
+#: envs' and from eval.csv's, on which steps-to-criterion and any selection are decided.
+REPORT_SEED = 20_000
 
 
 class RunError(RuntimeError):

@@ -64,6 +64,9 @@ class PlanarPlan:
         if self.locked:
             lines.append("locked at 0: " + ", ".join(f"{k} ({v})" for k, v in
                                                      self.locked.items()))
+            lines.append("the bodies a locked coordinate moved are welded to their parent: "
+                         "MuJoCo lumps their mass and inertia into it (e.g. arms into the "
+                         "torso, held at 0; their swing is not in the dynamics)")
         return lines
 
 

@@ -23,35 +23,32 @@ def subject01():
         pytest.skip(f"subject01 data not available: {e}")
 
 
-@pytest.fixture(scope="session")
-def gait2354():
-    """Paths of the gait2354/gait2392 example files: the folder beside the subject01
-    data's (``../shared/data/opensim-gait2354``, as SOURCE.md there describes)."""
+def _example_files(folder_name, names, what):
+    """Paths of an example data folder beside the subject01 data's (its SOURCE.md says
+    what it holds); skipped when absent, except on CI, where that is a failure."""
     from mtg_envs.data import data_dir
 
-    folder = os.path.join(os.path.dirname(data_dir()), "opensim-gait2354")
-    names = ("subject01_simbody.osim", "gait2392_subject01.osim", "subject01_walk1_ik.mot",
-             "subject01_walk1_grf.mot", "subject01_walk1_grf.xml", "inverse_dynamics.sto")
+    folder = os.path.join(os.path.dirname(data_dir()), folder_name)
     paths = {n: os.path.join(folder, n) for n in names}
     if not all(os.path.isfile(p) for p in paths.values()):
         if os.environ.get("CI"):
-            pytest.fail(f"CI needs the gait2354 example files in {folder}")
-        pytest.skip(f"gait2354 example files not in {folder}")
+            pytest.fail(f"CI needs the {what} in {folder}")
+        pytest.skip(f"{what} not in {folder}")
     return paths
+
+
+@pytest.fixture(scope="session")
+def gait2354():
+    """The gait2354/gait2392 example files (``../shared/data/opensim-gait2354``)."""
+    return _example_files("opensim-gait2354", (
+        "subject01_simbody.osim", "gait2392_subject01.osim", "subject01_walk1_ik.mot",
+        "subject01_walk1_grf.mot", "subject01_walk1_grf.xml", "inverse_dynamics.sto"),
+        "gait2354 example files")
 
 
 @pytest.fixture(scope="session")
 def hamner():
-    """Paths of the Hamner 2010 running example (subject02): the folder beside the
-    subject01 data's (``../shared/data/opensim-hamner2010-running``, see SOURCE.md)."""
-    from mtg_envs.data import data_dir
-
-    folder = os.path.join(os.path.dirname(data_dir()), "opensim-hamner2010-running")
-    names = ("subject02_scaled.osim", "subject02_running_ik.mot", "subject02_running_grf.mot",
-             "subject02_running_grf.xml")
-    paths = {n: os.path.join(folder, n) for n in names}
-    if not all(os.path.isfile(p) for p in paths.values()):
-        if os.environ.get("CI"):
-            pytest.fail(f"CI needs the Hamner running files in {folder}")
-        pytest.skip(f"Hamner running files not in {folder}")
-    return paths
+    """The Hamner 2010 running example, subject02 (``../shared/data/opensim-hamner2010-running``)."""
+    return _example_files("opensim-hamner2010-running", (
+        "subject02_scaled.osim", "subject02_running_ik.mot", "subject02_running_grf.mot",
+        "subject02_running_grf.xml"), "Hamner running files")

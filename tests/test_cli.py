@@ -175,3 +175,19 @@ def test_a_malformed_osim_is_one_line(tmp_path, capsys):
     assert main(["convert-osim", str(bad), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bad.osim" in err[0] and "not valid XML" in err[0]
+
+
+def test_help_imports_no_scientific_stack():
+    """``--help`` of every verb stays fast: argument parsing loads neither scipy, CasADi,
+    MuJoCo's envs nor torch (the jobs import what they need when they run)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom mtg_envs.cli import main\n"
+            "for verb in ('train', 'control-gait', 'fit-mtg', 'evaluate', 'gait-id'):\n"
+            "    try:\n        main([verb, '--help'])\n    except SystemExit:\n        pass\n"
+            "print(sorted(m for m in ('scipy', 'casadi', 'torch', 'stable_baselines3') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip().splitlines()[-1]
+    assert out == "[]"

@@ -1,17 +1,36 @@
-"""Gait data: OpenSim file readers, gait trials, and the subject01 example download."""
+"""Gait data: OpenSim file readers, gait trials, and the subject01 example download.
 
-from .external_loads import ExternalForceSpec, ExternalLoads, ExternalLoadsError, read_external_loads
-from .fetch import (ENV_VAR, SUBJECT01, ChecksumError, DataNotFoundError, FetchError, data_dir, data_path,
-                    fetch, subject01_trial)
-from .storage import (Storage, StorageFormatError, coordinates_in_radians, read_storage,
-                      short_label, write_storage)
-from .trc import MarkerTrajectories, TRCFormatError, read_trc
-from .trial import FootLoad, GaitEvents, GaitTrial, detect_events, lowpass
+The names below are loaded on first use (PEP 562), so that importing one of them (e.g.
+an error class) does not import every reader (the trials need scipy)."""
 
-__all__ = [
-    "ExternalForceSpec", "ExternalLoads", "ExternalLoadsError", "read_external_loads",
-    "ENV_VAR", "SUBJECT01", "ChecksumError", "DataNotFoundError", "FetchError", "data_dir", "data_path",
-    "fetch", "subject01_trial", "Storage", "StorageFormatError", "coordinates_in_radians",
-    "read_storage", "short_label", "write_storage", "MarkerTrajectories", "TRCFormatError",
-    "read_trc", "FootLoad", "GaitEvents", "GaitTrial", "detect_events", "lowpass",
-]
+import importlib
+
+# fetch.py needs only the standard library: eager, so that the name ``fetch`` is the
+# function, not its submodule
+from .fetch import (ENV_VAR, SUBJECT01, ChecksumError, DataNotFoundError, FetchError,
+                    data_dir, data_path, fetch, subject01_trial)
+
+_WHERE = {
+    "external_loads": ("ExternalForceSpec", "ExternalLoads", "ExternalLoadsError",
+                       "read_external_loads"),
+    "storage": ("Storage", "StorageFormatError", "coordinates_in_radians", "read_storage",
+                "short_label", "write_storage"),
+    "trc": ("MarkerTrajectories", "TRCFormatError", "read_trc"),
+    "trial": ("FootLoad", "GaitEvents", "GaitTrial", "detect_events", "lowpass"),
+}
+_MODULE = {name: module for module, names in _WHERE.items() for name in names}
+__all__ = sorted(set(_MODULE) | {"ENV_VAR", "SUBJECT01", "ChecksumError", "DataNotFoundError",
+                                 "FetchError", "data_dir", "data_path", "fetch",
+                                 "subject01_trial"})
+
+
+def __getattr__(name):
+    if name in _MODULE:
+        value = getattr(importlib.import_module(f".{_MODULE[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -13,7 +13,6 @@ import os
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..xml_files import parse_xml
 
@@ -148,6 +147,8 @@ def _function(elem, where) -> Function:
         y = _floats(elem.findtext("y"), where=where)
         # SimmSpline's end conditions (Forsythe-Malcolm-Moler) are close to not-a-knot;
         # the difference matters only near the end knots, outside walking's knee range.
+        from scipy.interpolate import CubicSpline
+
         spline = CubicSpline(x, y, bc_type="not-a-knot" if tag == "SimmSpline" else "natural")
         return Function("nonlinear", spline)
     raise OsimFormatError(f"{where}: unsupported function <{tag}>")

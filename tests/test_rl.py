@@ -285,7 +285,9 @@ def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, sub
     from mtg_envs.rl.training import load_run, train
 
     cfg = tiny(load_config("gait-td-dagger-ppo"), total_timesteps=1200, eval_freq=10_000,
-               imitation={"expert": "tvlqr", "iterations": 2, "steps": 400, "epochs": 30})
+               imitation={"expert": "tvlqr", "iterations": 2, "steps": 400, "epochs": 30,
+                          "critic_warmup": 100_000})  # the actor frozen through the PPO
+
     run = train(cfg, seed=0, run_dir=str(tmp_path / "run"))
     info = json.loads(open(os.path.join(run, "run.json")).read())
     assert info["imitation"]["steps"] == 800 and info["timesteps"] >= 1200

@@ -8,10 +8,14 @@ the policy visits. DAgger (Ross et al. 2011): iteration 0 plays the expert; iter
 policy's otherwise, and every visited state is labelled with the expert's action; the
 policy's action mean is fitted to all labels so far (mean squared error on the
 normalised observations, the observation statistics updated from the visited states).
-The policy's exploration noise is then set to ``log_std`` before fine-tuning.
+The policy's exploration noise is then set to ``log_std`` before fine-tuning, and for
+the first ``critic_warmup`` env steps of it only the value function learns (the actor's
+parameters frozen, :func:`critic_warmup`): a fresh critic's advantages are noise, and
+PPO's first updates on them undid the imitation in one of two seeds (measured).
 
 Keys: ``iterations`` (4), ``steps`` (env steps per iteration, 20000), ``beta`` (0.5),
-``epochs`` (20), ``batch_size`` (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0).
+``epochs`` (20), ``batch_size`` (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0),
+``critic_warmup`` (env steps, 0: none).
 The imitation's env steps count as training steps (the learning curve's x axis starts
 after them) and its wall time, expert calls included, as the run's.
 """
@@ -23,7 +27,7 @@ import time
 import numpy as np
 
 DEFAULTS = {"expert": "tvlqr", "iterations": 4, "steps": 20_000, "beta": 0.5, "epochs": 20,
-            "batch_size": 256, "learning_rate": 1e-3, "log_std": -2.0}
+            "batch_size": 256, "learning_rate": 1e-3, "log_std": -2.0, "critic_warmup": 0}
 
 
 def check(table: dict, where: str) -> None:
@@ -34,10 +38,12 @@ def check(table: dict, where: str) -> None:
                          f"{sorted(unknown)}")
     if table.get("expert", "tvlqr") != "tvlqr":
         raise ValueError(f"{where}: [imitation] expert must be \"tvlqr\"")
-    for key in ("iterations", "steps", "epochs", "batch_size"):
+    for key in ("iterations", "steps", "epochs", "batch_size", "critic_warmup"):
         v = table.get(key, DEFAULTS[key])
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise ValueError(f"{where}: [imitation] {key} must be a positive integer, got {v!r}")
+        low = 0 if key == "critic_warmup" else 1
+        if isinstance(v, bool) or not isinstance(v, int) or v < low:
+            raise ValueError(f"{where}: [imitation] {key} must be a "
+                             f"{'non-negative' if low == 0 else 'positive'} integer, got {v!r}")
     beta = table.get("beta", DEFAULTS["beta"])
     if not (isinstance(beta, (int, float)) and 0 <= beta <= 1):
         raise ValueError(f"{where}: [imitation] beta must be in [0, 1], got {beta!r}")
@@ -122,6 +128,36 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
     stats.update({"steps": steps, "wall_s": time.perf_counter() - t0,
                   "expert": {k: float(v) for k, v in expert.stats.items()}})
     return stats
+
+
+def _actor_parameters(policy):
+    return (list(policy.mlp_extractor.policy_net.parameters())
+            + list(policy.action_net.parameters()) + [policy.log_std])
+
+
+def critic_warmup(model, config, start_steps: int):
+    """Freeze the actor now; a callback that unfreezes it once ``critic_warmup`` env steps
+    after ``start_steps`` have passed (None without a warm-up). Frozen parameters get no
+    gradient, so PPO's updates change only the value function meanwhile."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    steps = int({**DEFAULTS, **config.imitation}["critic_warmup"])
+    if steps <= 0:
+        return None
+    actor = _actor_parameters(model.policy)
+    for p in actor:
+        p.requires_grad_(False)
+
+    class Unfreeze(BaseCallback):
+        def _on_step(self) -> bool:
+            if actor[0].requires_grad is False and self.num_timesteps >= start_steps + steps:
+                for p in actor:
+                    p.requires_grad_(True)
+                print(f"[{config.name}] critic warm-up over at {self.num_timesteps} steps: "
+                      "the actor learns again", flush=True)
+            return True
+
+    return Unfreeze()
 
 
 def _fit(policy, optim, X, Y, epochs, batch_size, rng) -> float:

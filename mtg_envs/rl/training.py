@@ -236,11 +236,18 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
         info["wall_s"], info["timesteps"] = wall_before, start_steps
         _write_json(info_path, info)
         t_start = time.perf_counter()  # the imitation's wall time is in wall_before
-    callback = _callbacks(config, run_dir, feedforward, config.eval_freq, wall_before,
-                          start_steps)
+    callback = run_callback = _callbacks(config, run_dir, feedforward, config.eval_freq,
+                                         wall_before, start_steps)
     if config.imitation and not resume:  # the learning curve's first point: after DAgger
+        from stable_baselines3.common.callbacks import CallbackList
+
+        from .imitation import critic_warmup
+
         callback.init_callback(model)
         callback.evaluate(start_steps)
+        unfreeze = critic_warmup(model, config, start_steps)
+        if unfreeze is not None:
+            callback = CallbackList([callback, unfreeze])
     if progress_bar is None:
         progress_bar = sys.stdout.isatty()
     remaining = config.total_timesteps - start_steps
@@ -260,8 +267,8 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
             info["status"] = "done" if model.num_timesteps >= config.total_timesteps \
                 else "stopped"
         _write_json(info_path, info)
-    if callback.model is not None:  # learn() ran: a last point on the learning curve
-        callback.evaluate(model.num_timesteps)
+    if run_callback.model is not None:  # learn() ran: a last point on the learning curve
+        run_callback.evaluate(model.num_timesteps)
     model.save(os.path.join(run_dir, "model.zip"))
     if hasattr(model.get_env(), "obs_rms"):
         model.get_env().save(os.path.join(run_dir, "vecnormalize.pkl"))

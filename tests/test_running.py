@@ -49,3 +49,32 @@ def test_running_is_tracked_with_our_inverse_dynamics(running):
     res = track(trial.gait_cycle("calcn_r", index=1), model, "TD")
     assert res.success and res.torque_source == OWN_ID_SOURCE
     assert res.mean_q_rmse_deg <= 1.0  # the issue's target for TD tracking of running
+
+
+def test_the_gait_env_runs_on_the_running_trial_under_tvlqr(running, hamner, tmp_path):
+    """The gait env on subject02's running cycle (its own model, our ID as the torque
+    reference, the belt detected) and the TVLQR around its contact-tracking optimum: the
+    model runs on for 300 steps (2.4 s, about 3.5 strides) from a seeded reset."""
+    import gymnasium as gym
+
+    import mtg_envs  # noqa: F401
+    from mtg_envs.control import CycleLQR
+    from mtg_envs.dynamics.trial_id import OWN_ID_SOURCE
+    from mtg_envs.models import convert
+
+    trial, _ = running
+    convert(hamner["subject02_scaled.osim"], str(tmp_path))
+    env = gym.make("mtg_envs/GaitTrackTorque-v0", xml_file=str(tmp_path / "hat2d.xml"),
+                   trial=trial.gait_cycle("calcn_r"), episode_steps=300)
+    base = env.unwrapped
+    assert base.ref.torque_source == OWN_ID_SOURCE
+    assert 3.0 < base.ref.ground_speed < 4.5  # treadmill running, m/s
+    env.reset(seed=0)
+    ctrl = CycleLQR.from_ocp(env)
+    env.reset(seed=3)
+    for n in range(300):
+        _, _, terminated, truncated, info = env.step(ctrl())
+        assert not terminated, (n, info.get("termination"))
+    assert truncated
+    joints = [v for k, v in info["tracking_rmse_deg"].items() if not k.startswith("pelvis")]
+    assert np.mean(joints) < 5.0

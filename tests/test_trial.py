@@ -109,8 +109,38 @@ def _set_cell(lines, row_offset, column, value):
     return lines
 
 
+def test_an_implausible_coordinate_refuses_the_trial_only_where_a_model_maps_it(
+        subject01, tmp_path):
+    """An implausible value in a coordinate column is a warning when the trial is read
+    and an error when a model maps that coordinate; a column no model maps (coupled or
+    auxiliary coordinates of real files, some in other units) never refuses the trial."""
+    import mujoco
+
+    from mtg_envs.assets_path import asset_path
+    from mtg_envs.data.storage import StorageWarning
+    from mtg_envs.dynamics.trial_id import in_model_coordinates
+
+    model = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    mapped = lambda lines: _set_cell(lines, 10, 3, "1e300")  # noqa: E731  (a model column)
+
+    def extra(lines):  # an auxiliary column in degrees*1000 beside the real ones
+        end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
+        out = lines[:end + 1] + [lines[end + 1] + "\tknee_angle_r_beta"]
+        return out + [row + "\t5e6" for row in lines[end + 2:] if row.strip()]
+
+    for sub in ("a", "b"):
+        (tmp_path / sub).mkdir()
+    with pytest.warns(StorageWarning, match="is not a plausible value"):
+        bad = _copy_trial(subject01, tmp_path / "a", edit_ik=mapped)
+    with pytest.raises(ValueError, match="pelvis_ty.*data row 11.*is not a plausible value"):
+        in_model_coordinates(bad, model)
+    with pytest.warns(StorageWarning, match="knee_angle_r_beta"):  # implausible, no ID column
+        aux = _copy_trial(subject01, tmp_path / "b", edit_ik=extra)
+    mapped_aux = in_model_coordinates(aux, model)
+    assert mapped_aux.q.shape[1] == model.njnt and np.isfinite(mapped_aux.id_torques).all()
+
+
 @pytest.mark.parametrize("which, value, message", [
-    ("ik", "1e300", "is not a plausible value"),
     ("grf", "nan", "non-finite value 'nan'"),
     ("id", "nan", "non-finite value 'nan'"),
 ])

@@ -20,14 +20,15 @@ from __future__ import annotations
 
 import os
 
-from dataclasses import dataclass, replace
+import warnings
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
 from scipy.signal import butter, filtfilt
 
 from .external_loads import read_external_loads
-from .storage import TRANSLATION_SUFFIXES, coordinates_in_radians, read_storage
+from .storage import TRANSLATION_SUFFIXES, StorageWarning, coordinates_in_radians, read_storage
 
 
 @dataclass(frozen=True)
@@ -87,6 +88,11 @@ class GaitTrial:
     #: those of a model (its joints' names, order and signs), not the files'
     in_model_coordinates: bool = False
     torque_source: str | None = None
+    #: coordinates whose values are not plausible (name -> what is wrong): a warning when
+    #: read, an error when a model maps them (:func:`~mtg_envs.dynamics.trial_id.
+    #: in_model_coordinates`); a coupled or auxiliary column no model uses never refuses
+    #: the trial
+    implausible: dict = field(default_factory=dict)
 
     @classmethod
     def from_files(cls, coordinates, grf, external_loads, inverse_dynamics=None, *,
@@ -97,10 +103,16 @@ class GaitTrial:
         names = tuple(coords)
         t = table.time
         q = np.column_stack([coords[n] for n in names])
+        implausible = {}
         for k, n in enumerate(names):
             limit = MAX_TRANSLATION if n.endswith(TRANSLATION_SUFFIXES) else MAX_ANGLE
-            _check_magnitude(coordinates, table, k, q[:, k], limit,
-                             "m" if limit == MAX_TRANSLATION else "rad")
+            problem = _implausible(coordinates, table, k, q[:, k], limit,
+                                   "m" if limit == MAX_TRANSLATION else "rad")
+            if problem:  # an error only where a model uses the coordinate
+                implausible[n] = problem
+                warnings.warn(f"{problem} (a model that maps {n!r} refuses the trial; "
+                              "one that does not, ignores the column)", StorageWarning,
+                              stacklevel=2)
         if len(t) < 8:
             raise ValueError(f"{coordinates}: {len(t)} frames are too few for a trial")
         if cutoff is not None:
@@ -113,9 +125,11 @@ class GaitTrial:
         if grf_path is None:
             raise ValueError(f"{external_loads} names no datafile: pass the GRF file")
         grf_table = read_storage(grf_path)
+        used = {c for f in spec.forces for c in (*f.force_columns, *f.point_columns,
+                                                  *f.torque_columns)}
         for k, label in enumerate(grf_table.labels):
-            _check_magnitude(grf_path, grf_table, k, grf_table.values[:, k], MAX_LOAD,
-                             "N, m or N m")
+            _check_used(grf_path, grf_table, k, grf_table.values[:, k], MAX_LOAD,
+                        "N, m or N m", label in used)
         if grf_table.time[0] > t[0] + 1e-9 or grf_table.time[-1] < t[-1] - 1e-9:
             raise ValueError(f"{grf_path} covers {grf_table.time[0]}-{grf_table.time[-1]} s, "
                              f"less than the coordinates' {t[0]}-{t[-1]} s")
@@ -139,22 +153,25 @@ class GaitTrial:
         id_torques = None
         if inverse_dynamics is not None:
             idt = read_storage(inverse_dynamics)
-            for k in range(len(idt.labels)):
-                _check_magnitude(inverse_dynamics, idt, k, idt.values[:, k], MAX_LOAD,
-                                 "N m or N")
+            wanted = {n + suffix for n in names for suffix in ("_moment", "_force", "")}
+            for k, label in enumerate(idt.labels):
+                _check_used(inverse_dynamics, idt, k, idt.values[:, k], MAX_LOAD, "N m or N",
+                            label in wanted)
             cols_ = []
             for n in names:
                 for suffix in ("_moment", "_force", ""):
                     if n + suffix in idt:
                         cols_.append(np.interp(t, idt.time, idt.column(n + suffix)))
                         break
-                else:
-                    raise ValueError(f"{inverse_dynamics}: no column for coordinate {n!r} "
-                                     f"({n}_moment or {n}_force)")
+                else:  # NaN: an error only where a model maps the coordinate
+                    warnings.warn(f"{inverse_dynamics}: no column for coordinate {n!r} "
+                                  f"({n}_moment or {n}_force); a model that maps it "
+                                  "refuses the trial's torques", StorageWarning, stacklevel=2)
+                    cols_.append(np.full(len(t), np.nan))
             id_torques = np.column_stack(cols_)
         return cls(name=name or str(coordinates), time=t, coordinate_names=names, q=q,
                    qdot=qdot, qddot=qddot, loads=loads, id_torques=id_torques, events=events,
-                   threshold=threshold,
+                   threshold=threshold, implausible=implausible,
                    torque_source=None if id_torques is None else
                    f"OpenSim ID file ({os.path.basename(str(inverse_dynamics))})")
 
@@ -306,13 +323,24 @@ def _other_side(name: str) -> str:
     return name
 
 
-def _check_magnitude(path, table, k, values, limit, unit):
+def _implausible(path, table, k, values, limit, unit):
+    """What is wrong with a column whose values exceed ``limit`` (None if nothing)."""
     bad = np.flatnonzero(np.abs(values) > limit)
-    if bad.size:
-        i = int(bad[0])
-        raise ValueError(f"{path}: column {table.labels[k]!r}, data row {i + 1} (t = "
-                         f"{table.time[i]:g} s): {values[i]:g} {unit} is not a plausible "
-                         f"value (beyond {limit:g}); check the file's units and contents")
+    if not bad.size:
+        return None
+    i = int(bad[0])
+    return (f"{path}: column {table.labels[k]!r}, data row {i + 1} (t = {table.time[i]:g} "
+            f"s): {values[i]:g} {unit} is not a plausible value (beyond {limit:g}); check "
+            "the file's units and contents")
+
+
+def _check_used(path, table, k, values, limit, unit, used):
+    """An implausible column is an error if the trial uses it, else a warning."""
+    problem = _implausible(path, table, k, values, limit, unit)
+    if problem and used:
+        raise ValueError(problem)
+    if problem:
+        warnings.warn(f"{problem} (not used: ignored)", StorageWarning, stacklevel=3)
 
 
 def lowpass(x, t, cutoff, order=3):

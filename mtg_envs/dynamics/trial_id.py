@@ -30,8 +30,12 @@ def in_model_coordinates(trial, model: mujoco.MjModel):
 
     cmap = coordinate_map(model)
     names = [model.joint(j).name for j in range(model.njnt)]
-    if trial.in_model_coordinates or (list(trial.coordinate_names) == names
-                                      and all(cmap[n] == (n, 1) for n in names)):
+    if trial.in_model_coordinates:
+        return trial
+    for n in names:  # read with a warning (GaitTrial.implausible); this model needs them
+        if cmap[n][0] in trial.implausible:
+            raise ValueError(trial.implausible[cmap[n][0]])
+    if list(trial.coordinate_names) == names and all(cmap[n] == (n, 1) for n in names):
         return trial
     cols, signs = [], []
     for n in names:
@@ -43,6 +47,11 @@ def in_model_coordinates(trial, model: mujoco.MjModel):
         signs.append(sign)
     s = np.array(signs, float)
     tau = None if trial.id_torques is None else trial.id_torques[:, cols] * s
+    if tau is not None and np.isnan(tau).all(axis=0).any():
+        missing = [cmap[n][0] for n, c in zip(names, np.isnan(tau).all(axis=0)) if c]
+        raise ValueError(f"trial {trial.name}'s ID file has no column for {missing}, which "
+                         "the model maps (give the ID file of these coordinates, or none: "
+                         "then our inverse dynamics gives the torques)")
     return replace(trial, coordinate_names=tuple(names), q=trial.q[:, cols] * s,
                    qdot=trial.qdot[:, cols] * s, qddot=trial.qddot[:, cols] * s, id_torques=tau,
                    in_model_coordinates=True)

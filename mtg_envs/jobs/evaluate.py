@@ -297,7 +297,7 @@ def assist_text(a) -> str:
               f"of steps > 25 % BW)" if n in a["mean_abs_bw_pct"] else "")
         parts.append(f"{n[7:]} {a['mean_abs'][n]:.0f} {unit}{bw}, "
                      f"{100 * a['share_at_cap'][n]:.0f} % at cap")
-    return "assist: mean |force| " + "; ".join(parts)
+    return "assist: mean abs force " + "; ".join(parts)  # (no pipes: a Markdown cell)
 
 
 def results_markdown(summary) -> str:

@@ -141,10 +141,18 @@ def test_sb3_make_vec_env(variant):
 
     env_id, kwargs = variant
     venv = make_vec_env(env_id, n_envs=2, seed=0, env_kwargs=kwargs)
-    venv.reset()
+    obs = first = venv.reset()
+    assert obs.shape == (2,) + venv.observation_space.shape and np.isfinite(obs).all()
     for _ in range(5):
-        venv.step(np.array([venv.action_space.sample() for _ in range(2)]))
+        obs, reward, done, infos = venv.step(np.array([venv.action_space.sample()
+                                                       for _ in range(2)]))
+        assert obs.shape[0] == 2 and reward.shape == (2,) and np.isfinite(reward).all()
+        assert len(infos) == 2
+    # the same seed, the same first observations (make_vec_env seeds env k with seed + k)
+    again = make_vec_env(env_id, n_envs=2, seed=0, env_kwargs=kwargs)
+    np.testing.assert_array_equal(again.reset(), first)
     venv.close()
+    again.close()
 
 
 @pytest.mark.parametrize("env_id", [PEND_TD, PEND_MTG, GAIT_TD, GAIT_MTG])

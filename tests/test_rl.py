@@ -100,6 +100,7 @@ def _train_evaluate_twice(cfg, tmp_path):
     a, rec_a, _ = evaluate_run(run, episodes=2)
     b, rec_b, _ = evaluate_run(run, episodes=2)
     assert [r["return"] for r in rec_a] == [r["return"] for r in rec_b]
+    a["records"] = rec_a
     return run, a
 
 
@@ -139,7 +140,10 @@ def test_gait_training_smoke(tmp_path, subject01, name):
     cfg = tiny(load_config(name), eval_env_kwargs={"reset_noise_scale": 0.0})
     run, result = _train_evaluate_twice(cfg, tmp_path)
     s = result["summary"]
-    assert 0.0 <= s["full_fraction"] <= 1.0 and s["cycles"]["mean"] > 0
+    # the summary is the records' (an independent recount of the episodes it played)
+    records = result["records"]
+    assert s["full_fraction"] == pytest.approx(np.mean([r["length"] == 1000 for r in records]))
+    assert s["cycles"]["mean"] == pytest.approx(s["length"]["mean"] / run_steps_per_cycle(run))
     # every episode that did not reach the time limit says why it ended
     assert sum(s["terminations"].values()) == round(s["episodes"] * (1 - s["full_fraction"]))
     assert set(s["terminations"]) <= {"non-finite state", "pelvis height", "pelvis tilt",
@@ -330,3 +334,15 @@ def test_assist_stats_count_forces_against_body_weight_and_the_cap():
     assert s["share_above_25bw"] == pytest.approx({"pelvis_tx": 0.5, "pelvis_ty": 0.5})
     assert s["share_at_cap"] == pytest.approx({"pelvis_tx": 0.25, "pelvis_ty": 0.25,
                                                "pelvis_tilt": 0.25})
+
+
+def run_steps_per_cycle(run):
+    """Env steps of the run's reference cycle (from its own env)."""
+    from mtg_envs.rl.config import load_config as _load
+    from mtg_envs.rl.envs import make_base_env
+
+    env = make_base_env(_load(os.path.join(run, "config.toml")))
+    try:
+        return env.unwrapped.steps_per_cycle
+    finally:
+        env.close()

@@ -89,10 +89,13 @@ def _callbacks(config, run_dir, feedforward, eval_every, start_wall, start_steps
             if n >= self.next_line:
                 self.next_line = self._next(n, max(config.total_timesteps // 50, 1))
                 rate = (n - start_steps) / max(time.perf_counter() - self.t0, 1e-9)
-                eta = (config.total_timesteps - n) / max(rate, 1e-9)
-                print(f"[{config.name} seed {self._seed}] {n}/{config.total_timesteps} steps "
-                      f"({100 * n / config.total_timesteps:.0f} %), {rate:.0f} steps/s, "
-                      f"ETA {eta / 60:.1f} min", flush=True)
+                # a rollout can run past the budget (n_steps x n_envs): never over 100 %,
+                # never a negative ETA
+                shown = min(n, config.total_timesteps)
+                eta = (config.total_timesteps - shown) / max(rate, 1e-9)
+                print(f"[{config.name} seed {self._seed}] {shown}/{config.total_timesteps} "
+                      f"steps ({100 * shown / config.total_timesteps:.0f} %), {rate:.0f} "
+                      f"steps/s, ETA {eta / 60:.1f} min", flush=True)
             return True
 
         @property

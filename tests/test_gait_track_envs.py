@@ -149,7 +149,10 @@ def test_trial_kwarg_reads_opensim_files(subject01):
              "grf": subject01["subject01_walk_grf.mot"],
              "external_loads": subject01["subject01_walk_grf.xml"]}
     env = make(trial=files)
-    assert env.ref.tau is None  # no ID file given
+    # no ID file given: our inverse dynamics is the torque reference, and says so
+    from mtg_envs.dynamics.trial_id import OWN_ID_SOURCE
+
+    assert env.ref.torque_source == OWN_ID_SOURCE and np.isfinite(env.ref.tau).all()
     env.reset(seed=0)
     _, _, term, _, info = env.step(np.zeros(7, dtype=np.float32))
     with pytest.raises(ValueError, match="must give 'coordinates'"):

@@ -3,7 +3,7 @@
 The names below are loaded on first use (PEP 562), so that importing one of them (e.g.
 an error class) does not import every reader (the trials need scipy)."""
 
-import importlib
+from ..lazy import lazy_names
 
 # fetch.py needs only the standard library: eager, so that the name ``fetch`` is the
 # function, not its submodule
@@ -24,13 +24,4 @@ __all__ = sorted(set(_MODULE) | {"ENV_VAR", "SUBJECT01", "ChecksumError", "DataN
                                  "subject01_trial"})
 
 
-def __getattr__(name):
-    if name in _MODULE:
-        value = getattr(importlib.import_module(f".{_MODULE[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _MODULE, globals())

@@ -303,6 +303,10 @@ def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, sub
     env.reset(seed=77)
     expert = CycleLQR.from_ocp(env)
     _, model, normalizer, _ = load_run(run)
+    # the observation statistics the policy was fitted on stay as they were, saved too
+    mean = normalizer.obs_rms.mean.copy()
+    normalizer.obs_rms.update(np.full((4, mean.size), 1e3))
+    np.testing.assert_array_equal(normalizer.obs_rms.mean, mean)
     from stable_baselines3 import PPO
 
     fresh = PPO("MlpPolicy", gym.make("mtg_envs/GaitTrackTorque-v0"), seed=1, device="cpu")

@@ -8,7 +8,8 @@ the policy visits. DAgger (Ross et al. 2011): iteration 0 plays the expert; iter
 policy's otherwise, and every visited state is labelled with the expert's action; the
 policy's action mean is fitted to all labels so far (mean squared error on the
 normalised observations, the observation statistics updated from the visited states).
-The policy's exploration noise is then set to ``log_std`` before fine-tuning, and for
+The observation statistics are frozen at the imitation's (the policy was fitted on them),
+the policy's exploration noise is set to ``log_std`` before fine-tuning, and for
 the first ``critic_warmup`` env steps of it only the value function learns (the actor's
 parameters frozen, :func:`critic_warmup`): a fresh critic's advantages are noise, and
 PPO's first updates on them undid the imitation in one of two seeds (measured).
@@ -124,10 +125,26 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
         episodes = 0
     with torch.no_grad():
         policy.log_std.fill_(float(opts["log_std"]))
+    if hasattr(venv, "obs_rms"):  # the policy was fitted on these statistics: keep them
+        freeze_observation_statistics(venv)
     env.close()
     stats.update({"steps": steps, "wall_s": time.perf_counter() - t0,
                   "expert": {k: float(v) for k, v in expert.stats.items()}})
     return stats
+
+
+def freeze_observation_statistics(venv) -> None:
+    """Stop ``venv`` (a VecNormalize) from updating its observation statistics; the
+    reward statistics still update. The imitated policy was fitted on observations
+    normalised with these statistics: PPO's rollouts moving them would shift its inputs
+    (measured: seed 2's imitated policy, 100 % full at 1.67 deg, fell to 70 % at 7.3 deg
+    within 20k steps of a critic warm-up with the actor frozen). A run resumed from a
+    checkpoint keeps them frozen (the saved statistics carry it)."""
+    venv.obs_rms.update = _keep_statistics
+
+
+def _keep_statistics(batch) -> None:
+    """``RunningMeanStd.update`` of frozen statistics (module level: it pickles)."""
 
 
 def _actor_parameters(policy):

@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from .linearize import get_state, linearize, set_state
+from .linearize import get_state, linearize, set_state, transition
 
 
 def periodic_lqr(A, B, Q, R, tol: float = 1e-8, max_sweeps: int = 50):
@@ -184,8 +184,6 @@ class CycleLQR:
         with ``dx_{k+1}`` the next state's error, ``P`` the periodic cost-to-go. Where the
         actual contact differs from the nominal's (a foot down earlier or later, deeper
         or shallower), the gains of the nominal point the wrong way; this step sees it."""
-        from .linearize import transition
-
         x_next, _, _ = self.nominal(1)
         P = self.P[(i + 1) % len(self.P)]
         f0 = transition(self.env, x, u0)

@@ -140,15 +140,14 @@ def read_storage(path) -> Storage:
     path = os.fspath(path)
     lines = read_lines(path, StorageFormatError)
     header, title, end = {}, "", None
-    header_words = {}  # old-style "datarows 901" lines
     for i, raw in enumerate(lines):
         text = raw.strip()
         if text.lower() == "endheader":
             end = i
             break
         words = text.split()
-        if len(words) == 2 and words[0] in ("datarows", "datacolumns"):
-            header_words[words[0]] = words[1]
+        if len(words) == 2 and words[0] in ("datarows", "datacolumns"):  # old "datarows 901"
+            header[words[0]] = words[1]
         if "=" in text:
             key, _, value = text.partition("=")
             header[key.strip()] = value.strip()
@@ -203,9 +202,6 @@ def read_storage(path) -> Storage:
     for keys, actual, what in ((("nRows", "datarows"), len(rows), "data rows"),
                                (("nColumns", "datacolumns"), len(labels), "column labels")):
         key = next((k for k in keys if k in header), None)
-        if key is None and keys[1] in header_words:
-            key = keys[1]
-            header[key] = header_words[key]
         if key is not None and _advisory_int(header[key]) != actual:
             warnings.warn(f"{path}: header says {key}={header[key]} but the file has {actual} "
                           f"{what}; read as the file is (OpenSim treats the counts as "

@@ -89,7 +89,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
            "controller": "periodic TVLQR around the periodic contact-tracking optimum",
            "ocp_mean_q_rmse_deg": res.mean_q_rmse_deg, "ocp_success": res.success,
            "ocp_iterations": res.solution.iterations, "ocp_solve_s": res.solution.solve_s,
-           "build_s": build_s, **{k: v for k, v in ctrl.stats.items()},
+           "build_s": build_s, **ctrl.stats,
            "seeds": seeds, "episodes": episodes, "play_s": play_s,
            "full_fraction": summary["full_fraction"],
            "mean_joint_rmse_deg_full": float(np.mean(full_rmse)) if full_rmse else None,

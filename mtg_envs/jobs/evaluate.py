@@ -28,6 +28,7 @@ from collections import defaultdict
 import numpy as np
 
 from ..rl.feedforward import ocp_grf, ocp_mtg_table, tracking_ocp
+from ..rl.evaluation import mean_assist
 from ..rl.training import REPORT_SEED
 
 _OCP_CACHE: dict = {}
@@ -188,8 +189,7 @@ def _aggregate(results):
         out["target_met"] = [r["target"]["met"] for r in results]
         out["steps_to_criterion"] = [r["target"]["steps_to_criterion"] for r in results]
         if "assist" in s[0]:  # what the pelvis residual actuators did, mean over the seeds
-            out["assist"] = {part: {n: float(np.mean([x["assist"][part][n] for x in s]))
-                                    for n in s[0]["assist"][part]} for part in s[0]["assist"]}
+            out["assist"] = mean_assist([x["assist"] for x in s])
     return out
 
 

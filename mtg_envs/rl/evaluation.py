@@ -62,6 +62,12 @@ def assist_stats(forces, peak, body_weight_n: float) -> dict:
     return out
 
 
+def mean_assist(stats: list) -> dict:
+    """Each figure of several :func:`assist_stats` results (episodes, runs) averaged."""
+    return {part: {n: float(np.mean([a[part][n] for a in stats])) for n in stats[0][part]}
+            for part in stats[0]}
+
+
 def _is_gait(env) -> bool:
     return hasattr(env.unwrapped, "steps_per_cycle")
 
@@ -165,9 +171,7 @@ def summarise(records: list[dict]) -> dict:
         ended = [str(r.get("termination")) for r in records if r.get("termination")]
         out["terminations"] = {k: ended.count(k) for k in sorted(set(ended))}
         if "assist" in records[0]:  # each figure averaged over the episodes
-            out["assist"] = {part: {n: float(np.mean([r["assist"][part][n] for r in records]))
-                                    for n in records[0]["assist"][part]}
-                             for part in records[0]["assist"]}
+            out["assist"] = mean_assist([r["assist"] for r in records])
         for key in ("tracking_rmse_deg", "tracking_rmse_m", "torque_rmse"):
             rows = [r[key] for r in records if key in r]
             if rows:

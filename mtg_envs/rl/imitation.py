@@ -90,8 +90,6 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
         beta = opts["beta"] ** it
         obs, _ = env.reset(seed=episode_seed)
         episode_seed += 1
-        full = lengths = 0
-        length = 0
         for _ in range(opts["steps"]):
             u_exp = expert()
             if rng.random() < beta:
@@ -103,12 +101,8 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
             act_all.append(to_agent(u_exp))
             obs, _, terminated, truncated, _ = env.step(action)
             steps += 1
-            length += 1
             if terminated or truncated:
                 episodes += 1
-                lengths += length
-                full += int(truncated and not terminated)
-                length = 0
                 obs, _ = env.reset(seed=episode_seed)
                 episode_seed += 1
         X = np.array(obs_all)

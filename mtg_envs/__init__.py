@@ -1,32 +1,34 @@
 """mtg_envs: muscle torque generators (MTGs) for MuJoCo, Gymnasium and CasADi.
 
-``import mtg_envs`` registers the environments ``mtg_envs/PendulumTorque-v0``,
-``mtg_envs/PendulumMTG-v0``, ``mtg_envs/GaitTrackTorque-v0`` and
-``mtg_envs/GaitTrackMTG-v0`` with Gymnasium. Without a display and without
-``MUJOCO_GL`` set, it selects MuJoCo's headless EGL backend for ``rgb_array``
-rendering (set ``MUJOCO_GL`` yourself to choose another, e.g. ``osmesa``).
+``import mtg_envs`` registers the environments ``mtg_envs/PendulumTorque-v1``,
+``mtg_envs/PendulumMTG-v1``, ``mtg_envs/GaitTrackTorque-v1`` and
+``mtg_envs/GaitTrackMTG-v1`` with Gymnasium, and their running twins
+``mtg_envs/GaitRunTorque-v1``, ``mtg_envs/GaitRunMTG-v1`` (the -v0 ids are gone: -v1 has its
+``max_episode_steps`` registered, flat ``reward_*`` info keys and keyword-only
+constructors; gym.make of a -v0 id says to use -v1). ``gym.make("mtg_envs:mtg_envs/...")``
+imports the package itself. An env made with an offscreen ``render_mode`` and no display
+selects MuJoCo's headless EGL backend unless ``MUJOCO_GL`` is set (e.g. ``osmesa``);
+importing the package sets nothing.
 """
 
 from __future__ import annotations
 
-import os
-
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"
-
-from gymnasium.envs.registration import register, registry  # noqa: E402
+from gymnasium.envs.registration import register, registry
 
 __version__ = "0.1.0"
 
 _ENVS = {
-    # id: (entry point, max_episode_steps). None: no TimeLimit. The pendulum task has its
-    # own horizon and terminates there; the gait envs truncate their episodes themselves
-    # (``episode_steps``, default 1000 steps = 8 s) so that they can report the episode
-    # statistics then (a TimeLimit wrapper is invisible to the env).
-    "mtg_envs/PendulumTorque-v0": ("mtg_envs.envs.pendulum:PendulumTorqueEnv", None),
-    "mtg_envs/PendulumMTG-v0": ("mtg_envs.envs.pendulum:PendulumMTGEnv", None),
-    "mtg_envs/GaitTrackTorque-v0": ("mtg_envs.envs.gait_track:GaitTrackTorqueEnv", None),
-    "mtg_envs/GaitTrackMTG-v0": ("mtg_envs.envs.gait_track:GaitTrackMTGEnv", None),
+    # id: (entry point, max_episode_steps). The pendulum's 100 steps are its default 1 s
+    # horizon (0.01 s steps), where the task itself terminates (a horizon set longer by
+    # kwarg or reset option needs gym.make(id, max_episode_steps=...) to match); the gait
+    # envs' 1000 steps are 8 s of walking (about 6.5 gait cycles).
+    "mtg_envs/PendulumTorque-v1": ("mtg_envs.envs.pendulum:PendulumTorqueEnv", 100),
+    "mtg_envs/PendulumMTG-v1": ("mtg_envs.envs.pendulum:PendulumMTGEnv", 100),
+    "mtg_envs/GaitTrackTorque-v1": ("mtg_envs.envs.gait_track:GaitTrackTorqueEnv", 1000),
+    "mtg_envs/GaitTrackMTG-v1": ("mtg_envs.envs.gait_track:GaitTrackMTGEnv", 1000),
+    # subject02's running (Hamner 2010): 8 s, about 12 strides
+    "mtg_envs/GaitRunTorque-v1": ("mtg_envs.envs.gait_run:GaitRunTorqueEnv", 1000),
+    "mtg_envs/GaitRunMTG-v1": ("mtg_envs.envs.gait_run:GaitRunMTGEnv", 1000),
 }
 
 for _id, (_entry, _steps) in _ENVS.items():

@@ -213,7 +213,7 @@ def _make_pendulum_env_in_a_subprocess(cache):
     import sys
 
     code = ("import gymnasium as gym, mtg_envs; "
-            "env = gym.make('mtg_envs/PendulumMTG-v0', mtg_backend='native'); "
+            "env = gym.make('mtg_envs/PendulumMTG-v1', mtg_backend='native'); "
             "env.reset(seed=0); env.step(env.action_space.sample()); print('ok')")
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env={**os.environ, "XDG_CACHE_HOME": str(cache)}, timeout=120)

@@ -10,19 +10,19 @@ from mtg_envs.cli import main
 def test_demo_writes_costs_and_frames(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path), "--presets", "I", "--no-gait"]) == 0
     out = capsys.readouterr().out
-    assert "PendulumMTG-v0" in out and "cost_activation" in out
+    assert "PendulumMTG-v1" in out and "cost_activation" in out
     results = json.loads((tmp_path / "demo.json").read_text())
-    assert set(results) == {"PendulumTorque-v0/I", "PendulumMTG-v0/I"}
+    assert set(results) == {"PendulumTorque-v1/I", "PendulumMTG-v1/I"}
     for res in results.values():
         assert abs(res["q_final"] - (-20 * 3.14159265 / 180)) < 0.05  # the controller arrives
-    for name in ("PendulumTorque-v0_sim-I.png", "PendulumMTG-v0_sim-I.png"):
+    for name in ("PendulumTorque-v1_sim-I.png", "PendulumMTG-v1_sim-I.png"):
         assert (tmp_path / name).stat().st_size > 1000
 
 
 def test_bench_prints_ratios(capsys, subject01):
     from mtg_envs.jobs.bench import run_benchmark
 
-    figures = run_benchmark(env_ids=("Walker2d-v5", "mtg_envs/PendulumMTG-v0"), seconds=0.05,
+    figures = run_benchmark(env_ids=("Walker2d-v5", "mtg_envs/PendulumMTG-v1"), seconds=0.05,
                             rounds=1, progress=False)
     line = capsys.readouterr().out.strip().splitlines()[-1]
     assert json.loads(line) == json.loads(json.dumps(figures))
@@ -39,7 +39,7 @@ def test_render_writes_gifs(tmp_path, subject01):
     assert n > 3 and (tmp_path / "ref.gif").stat().st_size > 1000
     # real time: 8 ms env steps, every 5th drawn, 40 ms per frame (the GIF's unit is 10 ms)
     assert Image.open(tmp_path / "ref.gif").info["duration"] == 40
-    res = render_rollout(str(tmp_path / "roll.gif"), "mtg_envs/GaitTrackMTG-v0", policy="zero",
+    res = render_rollout(str(tmp_path / "roll.gif"), "mtg_envs/GaitTrackMTG-v1", policy="zero",
                          steps=10, width=64, height=48)
     assert 1 <= res["steps"] <= 10 and (tmp_path / "roll.gif").exists()
 

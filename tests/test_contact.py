@@ -24,7 +24,7 @@ from mtg_envs.assets_path import asset_path
 from mtg_envs.contact import ContactParameters, read_spheres, sphere_force
 from mtg_envs.contact.spheres import contact_function
 from mtg_envs.dynamics import inverse_dynamics
-from mtg_envs.envs.convergence import GAIT_NO_TERMINATION, timestep_convergence
+from mtg_envs.analysis.convergence import GAIT_NO_TERMINATION, timestep_convergence
 
 P = ContactParameters()
 
@@ -91,7 +91,7 @@ def _random_states(model, rng, n):
         yield q, rng.uniform(-0.5, 0.5, model.nv)
 
 
-@pytest.mark.parametrize("env_id", ["mtg_envs/GaitTrackTorque-v0", "mtg_envs/GaitTrackMTG-v0"])
+@pytest.mark.parametrize("env_id", ["mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1"])
 def test_env_and_casadi_dynamics_agree_on_contact_forces_and_accelerations(subject01, env_id):
     env = gym.make(env_id, contact="smooth").unwrapped
     m, d = env.model, env.data
@@ -168,7 +168,7 @@ def test_rnea_sums_several_loads_on_one_body():
 
 
 def test_smooth_contact_converges_at_the_default_timestep(subject01):
-    result = timestep_convergence("mtg_envs/GaitTrackMTG-v0", timesteps=(0.002, 0.0005),
+    result = timestep_convergence("mtg_envs/GaitTrackMTG-v1", timesteps=(0.002, 0.0005),
                                   contact=True, env_kwargs={**GAIT_NO_TERMINATION,
                                                             "contact": "smooth"})
     coarse, fine = result.runs
@@ -187,7 +187,7 @@ def test_the_contact_tracking_optimum_obeys_the_envs_dynamics(subject01):
     from mtg_envs.data import subject01_trial
     from mtg_envs.ocp.tracking import track
 
-    env = gym.make("mtg_envs/GaitTrackTorque-v0").unwrapped  # contact="smooth", the default
+    env = gym.make("mtg_envs/GaitTrackTorque-v1").unwrapped  # contact="smooth", the default
     m, d = env.model, env.data
     res = track(subject01_trial().gait_cycle("calcn_r", fraction=0.8), m, "TD", grf="contact")
     assert res.success and res.grf_rmse_bw is not None

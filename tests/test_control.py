@@ -64,7 +64,7 @@ def test_box_projection_is_the_constrained_quadratic_minimum():
 
 @pytest.fixture(scope="module")
 def td_env(subject01):
-    env = gym.make("mtg_envs/GaitTrackTorque-v0", reset_noise_scale=0.0)
+    env = gym.make("mtg_envs/GaitTrackTorque-v1", reset_noise_scale=0.0)
     env.reset(seed=0, options={"phase": 0.3})
     return env
 
@@ -115,7 +115,7 @@ def test_control_gait_job_writes_its_results(tmp_path, subject01):
 
     out = run_control_gait(str(tmp_path), "TD", episodes=1, seed=1000, plot=False)
     saved = __import__("json").loads((tmp_path / "results.json").read_text())
-    assert saved["model"] == "TD" and saved["env"] == "mtg_envs/GaitTrackTorque-v0"
+    assert saved["model"] == "TD" and saved["env"] == "mtg_envs/GaitTrackTorque-v1"
     assert saved["seeds"] == [1000] and len(saved["per_episode"]) == 1
     assert saved["full_fraction"] == out["full_fraction"] == 1.0
     assert saved["mean_joint_rmse_deg_full"] < 3.0

@@ -9,8 +9,8 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import mtg_envs  # noqa: F401  (registers the environments)
 
-PEND_TD, PEND_MTG = "mtg_envs/PendulumTorque-v0", "mtg_envs/PendulumMTG-v0"
-GAIT_TD, GAIT_MTG = "mtg_envs/GaitTrackTorque-v0", "mtg_envs/GaitTrackMTG-v0"
+PEND_TD, PEND_MTG = "mtg_envs/PendulumTorque-v1", "mtg_envs/PendulumMTG-v1"
+GAIT_TD, GAIT_MTG = "mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1"
 VARIANTS = {
     "pend-td": (PEND_TD, {}),
     "pend-mtg": (PEND_MTG, {}),

@@ -12,13 +12,11 @@ from mtg_envs.cli import main
 from mtg_envs.data import SUBJECT01, ChecksumError, DataNotFoundError, data_path, fetch
 
 
-@pytest.fixture
-def mirror(tmp_path, subject01):
-    """A local HTTP server laid out like the upstream folder, serving the shared copy."""
-    root = tmp_path / "mirror"
-    for name, (rel, _) in SUBJECT01.items():
+def _serve(root, files, paths):
+    """A local HTTP server laid out like the upstream folder, serving the shared copies."""
+    for name, rel in files.items():
         (root / rel).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(subject01[name], root / rel)
+        shutil.copy(paths[name], root / rel)
     handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(root))
 
     class Quiet(handler.func):
@@ -29,9 +27,41 @@ def mirror(tmp_path, subject01):
                                              functools.partial(Quiet, directory=str(root)))
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
+    return server
+
+
+@pytest.fixture
+def mirror(tmp_path, subject01):
+    root = tmp_path / "mirror"
+    server = _serve(root, {n: rel for n, (rel, _) in SUBJECT01.items()}, subject01)
     yield root, f"http://127.0.0.1:{server.server_address[1]}/"
     server.shutdown()
     server.server_close()
+
+
+def test_the_running_dataset_downloads_under_its_upstream_names(hamner, tmp_path,
+                                                               monkeypatch):
+    """subject02's files come from Pipelines/Hamner (External_Loads.xml saved under the
+    trial's name), checked against their pinned sha256 and sizes; read beside
+    MTG_ENVS_DATA's folder afterwards."""
+    from mtg_envs.data import DATASETS, data_dir
+
+    files = {n: rel for n, (rel, _, _) in DATASETS["subject02-running"][2].items()}
+    server = _serve(tmp_path / "mirror", files, hamner)
+    try:
+        url = f"http://127.0.0.1:{server.server_address[1]}/"
+        dest = tmp_path / "data" / "opensim-hamner2010-running"
+        paths = fetch(str(dest), base_url=url, progress=False, dataset="subject02-running")
+    finally:
+        server.shutdown()
+        server.server_close()
+    assert sorted(os.path.basename(p) for p in paths.values()) == sorted(files)
+    (tmp_path / "data" / "opensim-gait10dof18musc").mkdir()
+    monkeypatch.setenv("MTG_ENVS_DATA", str(tmp_path / "data" / "opensim-gait10dof18musc"))
+    assert data_dir("subject02-running") == str(dest)
+    assert data_path("subject02_running_grf.xml") == str(dest / "subject02_running_grf.xml")
+    with pytest.raises(KeyError, match="not files of the dataset"):
+        fetch(str(dest), names=["subject01.osim"], dataset="subject02-running")
 
 
 def test_fetch_downloads_and_verifies(mirror, tmp_path):

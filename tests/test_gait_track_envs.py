@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import mtg_envs  # noqa: F401
-from mtg_envs.envs.gait_track import DEFAULT_WEIGHTS, JOINTS
+from mtg_envs.envs.gait_track import DEFAULT_WEIGHTS, JOINTS, GaitTrackTorqueEnv
 
-TD, MTG = "mtg_envs/GaitTrackTorque-v0", "mtg_envs/GaitTrackMTG-v0"
+TD, MTG = "mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1"
 
 
 @pytest.fixture(autouse=True)
@@ -67,10 +67,11 @@ def test_reward_terms_and_weights():
     env = make(reward_weights={"pose": (1.0, 3.0)}, reset_noise_scale=0.0)
     env.reset(seed=0, options={"phase": 0.2})
     _, reward, _, _, info = env.step(np.zeros(7, dtype=np.float32))
-    terms = info["reward_terms"]
+    terms = {k[7:]: v for k, v in info.items() if k.startswith("reward_")}
+    assert set(terms) == {"pose", "velocity", "pelvis", "feet", "effort", "assist"}
     assert reward == pytest.approx(sum(terms.values()))
-    assert info["reward_weights"]["pose"] == (1.0, 3.0)
-    assert info["reward_weights"]["feet"] == DEFAULT_WEIGHTS["feet"]
+    assert env.reward_weights["pose"] == (1.0, 3.0)
+    assert env.reward_weights["feet"] == DEFAULT_WEIGHTS["feet"]
     assert 0 < terms["pose"] <= 1.0 and terms["effort"] == 0.0
     # the pose term is w exp(-k e) with e the summed squared joint-angle error
     i, k = env.ref.index(env._step_index)
@@ -91,7 +92,7 @@ def test_torque_actions_are_scaled_by_the_mjcf_peaks():
     assist.reset(seed=0)
     _, _, _, _, info = assist.step(np.r_[np.zeros(7), [0.5, -0.5, 1.0]].astype(np.float32))
     np.testing.assert_allclose(assist.data.ctrl[assist._residual_ids], [500, -1000, 500])
-    assert info["reward_terms"]["assist"] == pytest.approx(-0.1 * (0.25 + 0.25 + 1) / 3)
+    assert info["reward_assist"] == pytest.approx(-0.1 * (0.25 + 0.25 + 1) / 3)
 
 
 def test_mtg_env_drives_activation_dynamics():
@@ -114,13 +115,14 @@ def test_termination_when_the_pelvis_falls():
     env.set_state(qpos, env.data.qvel.copy())
     _, _, terminated, truncated, info = env.step(np.zeros(7, dtype=np.float32))
     assert terminated and not truncated
-    assert set(info["tracking_rmse_deg"]) == {"pelvis_tilt", *JOINTS}
+    assert set(info["tracking_rmse_deg"]) == set(JOINTS)
+    assert set(info["pelvis_rmse"]) == {"tilt_deg", "tx_m", "ty_m"}
     assert set(info["torque_rmse"]) == set(JOINTS)
 
 
 def test_episode_rmse_is_thesis_eq9():
     """The episode-end RMSE equals eq. 9 recomputed from the visited states."""
-    env = gym.make(TD, episode_steps=6)  # the env's own truncation, episode info at step 6
+    env = gym.make(TD, max_episode_steps=6)  # the TimeLimit ends it; info has the episode
     base = env.unwrapped
     env.reset(seed=1, options={"phase": 0.3})
     errs, tau_errs = [], []
@@ -130,15 +132,21 @@ def test_episode_rmse_is_thesis_eq9():
         q_ref = base.ref.q_at(base._step_index)
         errs.append(base.data.qpos - q_ref)
         i, _ = base.ref.index(base._step_index)
-        tau_errs.append(base.data.qfrc_actuator[base._joint_dofs] - base.ref.tau[i][base._joint_dofs])
+        # the joint torque is the commanded one (0.02 of the 250 N m peaks): the smooth
+        # contact's actuators, whose forces qfrc_actuator also projects onto the joints,
+        # are not joint torques
+        tau_errs.append(np.full(7, 0.02 * 250.0) - base.ref.tau[i][base._joint_dofs])
         if term:
             break
     assert trunc and not term
     rmse = np.sqrt(np.mean(np.square(errs), axis=0))
     for j in range(base.model.njnt):
         name = base.model.joint(j).name
-        if name in info["tracking_rmse_deg"]:
+        if name in JOINTS:
             assert info["tracking_rmse_deg"][name] == pytest.approx(math.degrees(rmse[j]))
+    pelvis = info["pelvis_rmse"]
+    assert pelvis["tilt_deg"] == pytest.approx(math.degrees(rmse[base._pelvis_qpos[2]]))
+    assert (pelvis["tx_m"], pelvis["ty_m"]) == pytest.approx(tuple(rmse[base._pelvis_qpos[:2]]))
     tau_rmse = np.sqrt(np.mean(np.square(tau_errs), axis=0))
     for k, joint in enumerate(JOINTS):
         assert info["torque_rmse"][joint] == pytest.approx(tau_rmse[k])
@@ -220,17 +228,21 @@ def test_pelvis_tx_error_is_observed_and_termination_is_named():
     assert terminated and info["termination"] == "pelvis position"
 
 
-def test_the_env_truncates_itself_and_reports_the_episode():
-    env = gym.make(TD, episode_steps=3, max_tilt_error=10.0, max_pose_error=10.0,
+def test_the_registered_time_limit_ends_episodes_and_info_reports_them():
+    assert gym.spec(TD).max_episode_steps == gym.spec(MTG).max_episode_steps == 1000
+    env = gym.make(TD, max_episode_steps=3, max_tilt_error=10.0, max_pose_error=10.0,
                    pelvis_height_range=(-10.0, 10.0), max_tx_error=100.0)
     env.reset(seed=0)
     for k in range(3):
         _, _, term, trunc, info = env.step(np.zeros(7, dtype=np.float32))
     assert trunc and not term and "tracking_rmse_deg" in info and "torque_rmse" in info
-    with pytest.raises(RuntimeError, match="call reset"):
-        env.step(np.zeros(7, dtype=np.float32))
-    with pytest.raises(ValueError, match="episode_steps must be a positive integer"):
-        gym.make(TD, episode_steps=0)
+    assert info["tracking_rmse_deg"] == env.unwrapped.episode_statistics()["tracking_rmse_deg"]
+    with pytest.raises(TypeError, match="max_episode_steps=N"):
+        gym.make(TD, episode_steps=10)
+    with pytest.raises(TypeError, match="positional"):
+        GaitTrackTorqueEnv("hat2d.xml")  # keyword-only: no 18 positions to get wrong
+    with pytest.raises(gym.error.DeprecatedEnv, match="GaitTrackTorque-v1"):
+        gym.make("mtg_envs/GaitTrackTorque-v0")
 
 
 def test_overground_is_told_from_the_pelvis_not_the_feet():
@@ -293,7 +305,7 @@ def test_a_window_without_a_full_cycle_is_a_one_pass_reference():
     from mtg_envs.data import subject01_trial
 
     window = subject01_trial().window(0.8, 1.3)  # half a second, no full cycle
-    from mtg_envs.envs.convergence import GAIT_NO_TERMINATION
+    from mtg_envs.analysis.convergence import GAIT_NO_TERMINATION
 
     env = gym.make(TD, trial=window, cyclic_reference=False, reset_noise_scale=0.0,
                    **GAIT_NO_TERMINATION).unwrapped

@@ -98,7 +98,7 @@ def test_the_envelope_covers_a_stronger_subject_and_moves_only_the_short_mtgs():
     after = shortfall(s, res.table, a_max)
     assert max(v["frames_short"] for v in before.values()) > 0.3
     for j, v in after.items():  # every frame covered (up to IPOPT's tolerance)
-        assert v["max_gap"] < 0.05, (j, v)
+        assert v["max_shortfall"] < 0.05, (j, v)
     changed = {(r["group"], r["kind"]) for r in res.parameters
                if abs(r["fitted"] - r["prior"]) > 1e-4 * max(1, abs(r["prior"]))}
     truth_changed = {("knee_angle", "flexor"), ("ankle_angle", "extensor"),

@@ -235,7 +235,7 @@ def test_envs_take_a_table_file(tmp_path):
     from mtg_envs.mtg import PENDULUM, save_table
 
     path = save_table(PENDULUM, tmp_path / "p.json")
-    env = gym.make("mtg_envs/PendulumMTG-v0", mtg_params=path).unwrapped
+    env = gym.make("mtg_envs/PendulumMTG-v1", mtg_params=path).unwrapped
     assert env.actuation.mtgs == PENDULUM
 
 
@@ -253,7 +253,7 @@ def test_a_table_of_any_name_runs_natively(tmp_path):
     path = save_table(dataclasses.replace(PENDULUM, name="my fit-2 (a.b)"), tmp_path / "p.json")
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
-        env = gym.make("mtg_envs/PendulumMTG-v0", mtg_params=path).unwrapped
+        env = gym.make("mtg_envs/PendulumMTG-v1", mtg_params=path).unwrapped
         env.reset(seed=0)
         env.step(env.action_space.sample())
     assert env.actuation.mtgs.name == "my fit-2 (a.b)"

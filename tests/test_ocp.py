@@ -274,15 +274,15 @@ def test_scaling_does_not_change_the_optimum():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"intervals": 0}, "intervals must be an integer >= 1"),
-    ({"intervals": -5}, "intervals must be an integer >= 1"),
+    ({"intervals": 0}, "intervals must be a positive integer"),
+    ({"intervals": -5}, "intervals must be a positive integer"),
     ({"starts": []}, "at least one"),
     ({"kind": "XX"}, "kind must be one of"),
     ({"scheme": "euler"}, "scheme must be one of"),
     ({"linear_solver": "ma57"}, "linear_solver must be one of"),
-    ({"final_time": 10.0}, "final_time must be <= 4"),
-    ({"q_fin": 2.0}, "q_fin must be <= 1.5708"),
-    ({"tol": 0}, "tol must be > 0"),
+    ({"final_time": 10.0}, r"final_time must be in \[0.2, 4\], got 10"),
+    ({"q_fin": 2.0}, r"q_fin must be in \[-1.5708, 1.5708\], got 2"),
+    ({"tol": 0}, r"tol must be in \(0, inf\)"),
 ])
 def test_pendulum_arguments_are_checked_before_solving(kwargs, message):
     kw = {"kind": "TD", **kwargs}

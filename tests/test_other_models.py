@@ -55,7 +55,7 @@ def test_the_3d_trial_drives_an_env_and_the_ocp(planar2354):
     from mtg_envs.ocp import track
 
     out, trial = planar2354
-    env = gym.make("mtg_envs/GaitTrackMTG-v0", xml_file=str(out / "hat2d_mtg.xml"),
+    env = gym.make("mtg_envs/GaitTrackMTG-v1", xml_file=str(out / "hat2d_mtg.xml"),
                    trial=trial, cyclic_reference=False)
     env.reset(seed=0)
     env.step(env.action_space.sample())
@@ -160,7 +160,7 @@ def test_a_lumbar_coordinate_of_another_name_gets_its_mtgs(subject01, tmp_path):
     m = mujoco.MjModel.from_xml_path(str(tmp_path / "out" / "hat2d_mtg.xml"))
     assert m.actuator("lumbar_extension_flexor").id >= 0
     ik = _subject01_ik_edited(subject01, tmp_path / "ik.mot", {"lumbar_extension": "lumbar"})
-    env = gym.make("mtg_envs/GaitTrackMTG-v0", xml_file=str(tmp_path / "out" / "hat2d_mtg.xml"),
+    env = gym.make("mtg_envs/GaitTrackMTG-v1", xml_file=str(tmp_path / "out" / "hat2d_mtg.xml"),
                    trial={"coordinates": ik, "grf": subject01["subject01_walk_grf.mot"],
                           "external_loads": subject01["subject01_walk_grf.xml"]})
     env.reset(seed=0)

@@ -9,7 +9,7 @@ import pytest
 import mtg_envs  # noqa: F401  (registers the environments)
 from mtg_envs.mtg import PENDULUM
 
-TD, MTG = "mtg_envs/PendulumTorque-v0", "mtg_envs/PendulumMTG-v0"
+TD, MTG = "mtg_envs/PendulumTorque-v1", "mtg_envs/PendulumMTG-v1"
 
 
 def test_torque_env_physics_matches_analytic_pendulum():
@@ -224,3 +224,36 @@ def test_xml_file_and_frame_skip_kwargs(tmp_path):
     (tmp_path / "heavy.xml").write_text(open(asset_path("pendulum.xml")).read())
     heavy = gym.make(TD, xml_file=str(tmp_path / "heavy.xml")).unwrapped
     assert heavy.model.body_mass[1] == 2.0
+
+
+def test_registered_time_limit_is_the_default_horizon():
+    """max_episode_steps (100) is the 1 s horizon where the task terminates itself."""
+    for env_id in ("mtg_envs/PendulumTorque-v1", "mtg_envs/PendulumMTG-v1"):
+        env = gym.make(env_id)
+        assert env.spec.max_episode_steps == round(1.0 / env.unwrapped.dt) == 100
+        env.reset(seed=0)
+        for n in range(1, 101):
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample() * 0)
+            if terminated:
+                break
+        assert n == 100 and terminated
+
+
+def test_import_sets_no_gl_backend_and_bad_sizes_fail_at_make():
+    """``import mtg_envs`` leaves MUJOCO_GL alone (an offscreen render_mode chooses EGL
+    without a display); a non-positive width fails at gym.make, not at the first render."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    code = ("import os, mtg_envs, gymnasium as gym; assert 'MUJOCO_GL' not in os.environ; "
+            "gym.make('mtg_envs/PendulumTorque-v1'); assert 'MUJOCO_GL' not in os.environ; "
+            "gym.make('mtg_envs/PendulumTorque-v1', render_mode='rgb_array'); "
+            "print(os.environ['MUJOCO_GL'])")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True).stdout
+    assert out.strip() == "egl"
+    for bad in (-1, 0, 2.5, True):
+        with pytest.raises(ValueError, match="width must be a positive integer"):
+            gym.make(TD, render_mode="rgb_array", width=bad)

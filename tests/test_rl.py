@@ -40,7 +40,7 @@ def test_every_bundled_configuration_loads_and_names_its_source():
 
 
 def test_configuration_errors_say_what_is_wrong(tmp_path):
-    base = {"source": "test", "env_id": "mtg_envs/PendulumTorque-v0", "algo": "PPO",
+    base = {"source": "test", "env_id": "mtg_envs/PendulumTorque-v1", "algo": "PPO",
             "total_timesteps": 10}
     with pytest.raises(ConfigError, match="unknown key"):
         parse_config({**base, "n_env": 4}, "x")
@@ -50,6 +50,10 @@ def test_configuration_errors_say_what_is_wrong(tmp_path):
         parse_config({**base, "n_envs": 0}, "x")
     with pytest.raises(ConfigError, match="must be a table"):
         parse_config({**base, "env_kwargs": 3}, "x")
+    with pytest.raises(ConfigError, match='is now mtg_envs/GaitTrackTorque-v1.*write env_id'):
+        parse_config({**base, "env_id": "mtg_envs/GaitTrackTorque-v0"}, "x")
+    with pytest.raises(ConfigError, match="not registered; the library's"):
+        parse_config({**base, "env_id": "mtg_envs/NoSuch-v1"}, "x")
     bad = tmp_path / "bad.toml"
     bad.write_text("source = \n")
     with pytest.raises(ConfigError, match="not valid TOML"):
@@ -60,7 +64,7 @@ def test_configuration_errors_say_what_is_wrong(tmp_path):
 
 def test_base_configurations_merge_tables_and_resolve_to_toml(tmp_path):
     (tmp_path / "parent.toml").write_text(
-        'source = """p, "quoted"\nand a second line"""\nenv_id = "mtg_envs/PendulumTorque-v0"\nalgo = "PPO"\n'
+        'source = """p, "quoted"\nand a second line"""\nenv_id = "mtg_envs/PendulumTorque-v1"\nalgo = "PPO"\n'
         'total_timesteps = 100\n[env_kwargs]\npreset = "I"\nhorizon = 1.0\n')
     (tmp_path / "child.toml").write_text(
         f'base = "{tmp_path / "parent.toml"}"\ntotal_timesteps = 200\n'
@@ -174,7 +178,7 @@ def test_feedforward_residual_starts_from_the_ocp(subject01):
 
     from mtg_envs.rl.feedforward import FeedforwardResidual, ocp_feedforward
 
-    env = gym.make("mtg_envs/GaitTrackTorque-v0", reset_noise_scale=0.0)
+    env = gym.make("mtg_envs/GaitTrackTorque-v1", reset_noise_scale=0.0)
     table = ocp_feedforward(env)
     base = env.unwrapped
     assert table.shape == (base.steps_per_cycle, 7)
@@ -230,7 +234,7 @@ def test_a_gait_policy_credits_the_data():
     from mtg_envs.jobs.train import CREDIT, GAIT_DATA_CREDIT
 
     text = CREDIT.format(config="gait-td-ppo", seed=0, steps=1, minutes=1,
-                         env_id="mtg_envs/GaitTrackTorque-v0", data=GAIT_DATA_CREDIT)
+                         env_id="mtg_envs/GaitTrackTorque-v1", data=GAIT_DATA_CREDIT)
     assert "CC BY 3.0" in text and "opensim-models" in text
 
 
@@ -239,13 +243,13 @@ def test_reciprocal_activation_maps_one_command_to_the_pair():
 
     from mtg_envs.rl.envs import ReciprocalActivation
 
-    env = ReciprocalActivation(gym.make("mtg_envs/PendulumMTG-v0", reserve=True))
+    env = ReciprocalActivation(gym.make("mtg_envs/PendulumMTG-v1", reserve=True))
     assert env.action_space.shape == (2,)
     np.testing.assert_allclose(env.action(np.array([0.4, 2.0])), [0.4, 0.0, 2.0])
     np.testing.assert_allclose(env.action(np.array([-0.7, -1.0])), [0.0, 0.7, -1.0])
     with pytest.raises(ValueError, match="needs MTGs"):
-        ReciprocalActivation(gym.make("mtg_envs/PendulumTorque-v0"))
-    base = {"source": "t", "env_id": "mtg_envs/PendulumMTG-v0", "algo": "PPO",
+        ReciprocalActivation(gym.make("mtg_envs/PendulumTorque-v1"))
+    base = {"source": "t", "env_id": "mtg_envs/PendulumMTG-v1", "algo": "PPO",
             "total_timesteps": 1}
     with pytest.raises(ConfigError, match="action_wrapper must be"):
         parse_config({**base, "action_wrapper": "mirror"}, "x")
@@ -267,7 +271,7 @@ def test_a_policy_on_a_fitted_table_names_the_table_it_needs(tmp_path, subject01
 
 
 def test_imitation_tables_are_checked():
-    base = {"source": "test", "env_id": "mtg_envs/GaitTrackTorque-v0", "algo": "PPO",
+    base = {"source": "test", "env_id": "mtg_envs/GaitTrackTorque-v1", "algo": "PPO",
             "total_timesteps": 10}
     with pytest.raises(ConfigError, match=r"\[imitation\] keys"):
         parse_config({**base, "imitation": {"expert": "tvlqr", "iters": 3}}, "x")
@@ -299,7 +303,7 @@ def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, sub
     assert rows[1].startswith("800,")  # the first point: right after the imitation
     # held-out states (another seed): the fitted policy is near the expert, an untrained
     # one is not
-    env = gym.make("mtg_envs/GaitTrackTorque-v0")
+    env = gym.make("mtg_envs/GaitTrackTorque-v1")
     env.reset(seed=77)
     expert = CycleLQR.from_ocp(env)
     _, model, normalizer, _ = load_run(run)
@@ -309,7 +313,7 @@ def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, sub
     np.testing.assert_array_equal(normalizer.obs_rms.mean, mean)
     from stable_baselines3 import PPO
 
-    fresh = PPO("MlpPolicy", gym.make("mtg_envs/GaitTrackTorque-v0"), seed=1, device="cpu")
+    fresh = PPO("MlpPolicy", gym.make("mtg_envs/GaitTrackTorque-v1"), seed=1, device="cpu")
     learned, untrained = Policy(model, normalizer), Policy(fresh, normalizer)
     err_l, err_u = [], []
     obs, _ = env.reset(seed=77)

@@ -2,7 +2,6 @@
 has no ID file. Read with its old GRF header, reduced to the planar HAT, its torques from
 our inverse dynamics, tracked by the OCP."""
 
-import warnings
 
 import mujoco
 import numpy as np
@@ -64,8 +63,8 @@ def test_the_gait_env_runs_on_the_running_trial_under_tvlqr(running, hamner, tmp
 
     trial, _ = running
     convert(hamner["subject02_scaled.osim"], str(tmp_path))
-    env = gym.make("mtg_envs/GaitTrackTorque-v0", xml_file=str(tmp_path / "hat2d.xml"),
-                   trial=trial.gait_cycle("calcn_r"), episode_steps=300)
+    env = gym.make("mtg_envs/GaitTrackTorque-v1", xml_file=str(tmp_path / "hat2d.xml"),
+                   trial=trial.gait_cycle("calcn_r"), max_episode_steps=300)
     base = env.unwrapped
     assert base.ref.torque_source == OWN_ID_SOURCE
     assert 3.0 < base.ref.ground_speed < 4.5  # treadmill running, m/s
@@ -76,5 +75,27 @@ def test_the_gait_env_runs_on_the_running_trial_under_tvlqr(running, hamner, tmp
         _, _, terminated, truncated, info = env.step(ctrl())
         assert not terminated, (n, info.get("termination"))
     assert truncated
-    joints = [v for k, v in info["tracking_rmse_deg"].items() if not k.startswith("pelvis")]
-    assert np.mean(joints) < 5.0
+    assert np.mean(list(info["tracking_rmse_deg"].values())) < 5.0
+
+
+def test_the_registered_running_envs_use_subject02s_model_and_cycle(hamner):
+    """GaitRunTorque-v1 / GaitRunMTG-v1: subject02's converted model (cached, converted
+    again only when the .osim or the converter changes) and first right running cycle."""
+    import gymnasium as gym
+
+    import mtg_envs  # noqa: F401
+    from mtg_envs.dynamics.trial_id import OWN_ID_SOURCE
+    from mtg_envs.models import example_model
+
+    path = example_model("subject02-running", "torque")
+    assert example_model("subject02-running", "torque") == path  # from the cache
+    env = gym.make("mtg_envs/GaitRunTorque-v1")
+    base = env.unwrapped
+    assert env.spec.max_episode_steps == 1000 and base.fullpath == path
+    assert base.ref.torque_source == OWN_ID_SOURCE and 3.0 < base.ref.ground_speed < 4.5
+    assert 0.6 < base.steps_per_cycle * base.dt < 0.75  # a running stride, s
+    mtg = gym.make("mtg_envs/GaitRunMTG-v1", activation_dynamics=False)
+    assert mtg.action_space.shape == (14,)
+    assert mtg.unwrapped.fullpath == example_model("subject02-running", "mtg")
+    with pytest.raises(KeyError, match="unknown dataset"):
+        example_model("subject03")

@@ -1,7 +1,7 @@
 """The MTG environments' physics converge with the timestep and are stable at the default.
 
 One seeded episode (random excitations held over each env step) at the default 2 ms and
-at 0.5 ms, against a converged 0.1 ms run (`mtg_envs.envs.convergence`). Thresholds and
+at 0.5 ms, against a converged 0.1 ms run (`mtg_envs.analysis.convergence`). Thresholds and
 what was measured (seed 0; `mtg-envs convergence` prints these tables):
 
 * gait, free floating (contact and gravity off): worst joint 0.115 rad/s RMS at 2 ms,
@@ -22,10 +22,10 @@ import numpy as np
 import pytest
 
 import mtg_envs  # noqa: F401
-from mtg_envs.envs.convergence import (GAIT_NO_TERMINATION, mjcf_with_timestep,
+from mtg_envs.analysis.convergence import (GAIT_NO_TERMINATION, mjcf_with_timestep,
                                        timestep_convergence)
 
-GAIT, PENDULUM = "mtg_envs/GaitTrackMTG-v0", "mtg_envs/PendulumMTG-v0"
+GAIT, PENDULUM = "mtg_envs/GaitTrackMTG-v1", "mtg_envs/PendulumMTG-v1"
 
 
 def _worst(result):
@@ -84,7 +84,7 @@ def test_mjcf_with_timestep_changes_only_the_timestep(tmp_path):
 def test_implicit_step_integrates_close_to_the_mtg_torque_after_the_step(subject01):
     """The integrated torque tau(x_k) + s (v_k+1 - v_k) is nearer tau(x_k+1) than the held
     tau(x_k) at every joint (measured RMS 0.13-1.8 N m against 0.24-9.2)."""
-    from mtg_envs.envs.convergence import linearisation_residual
+    from mtg_envs.analysis.convergence import linearisation_residual
 
     r = linearisation_residual(steps=40)
     for joint, rms in r["implicit_rms"].items():

@@ -74,8 +74,8 @@ def periodic_lqr(A, B, Q, R, tol: float = 1e-8, max_sweeps: int = 50):
 
 
 #: Default state weights, per unit: 1/(tolerated error)^2.
-#: Chosen on seeds 200-219 (GaitTrackTorque-v0, without the lookahead) and 200-209
-#: (GaitTrackMTG-v0, fitted table); ``mtg-envs control-gait`` reports on seeds 1000 on.
+#: Chosen on seeds 200-219 (GaitTrackTorque-v1, without the lookahead) and 200-209
+#: (GaitTrackMTG-v1, fitted table); ``mtg-envs control-gait`` reports on seeds 1000 on.
 DEFAULT_TOLERANCE = {"angle": np.radians(8.0), "pelvis_position": 0.02, "angular_rate": 2.0,
                      "pelvis_rate": 0.2, "pelvis_tx": 0.2, "activation": 1.0}
 #: Default action tolerance (fraction of each action's half range) per actuation, chosen

@@ -1,4 +1,4 @@
-"""Gait data: OpenSim file readers, gait trials, and the subject01 example download.
+"""Gait data: OpenSim file readers, gait trials, and the example data download.
 
 The names below are loaded on first use (PEP 562), so that importing one of them (e.g.
 an error class) does not import every reader (the trials need scipy)."""
@@ -7,8 +7,9 @@ from ..lazy import lazy_names
 
 # fetch.py needs only the standard library: eager, so that the name ``fetch`` is the
 # function, not its submodule
-from .fetch import (ENV_VAR, SUBJECT01, ChecksumError, DataNotFoundError, FetchError,
-                    data_dir, data_path, fetch, subject01_trial)
+from .fetch import (DATASETS, ENV_VAR, SUBJECT01, ChecksumError, DataNotFoundError,
+                    FetchError, data_dir, data_path, fetch, subject01_trial,
+                    subject02_running_trial)
 
 _WHERE = {
     "external_loads": ("ExternalForceSpec", "ExternalLoads", "ExternalLoadsError",
@@ -19,9 +20,9 @@ _WHERE = {
     "trial": ("FootLoad", "GaitEvents", "GaitTrial", "detect_events", "lowpass"),
 }
 _MODULE = {name: module for module, names in _WHERE.items() for name in names}
-__all__ = sorted(set(_MODULE) | {"ENV_VAR", "SUBJECT01", "ChecksumError", "DataNotFoundError",
-                                 "FetchError", "data_dir", "data_path", "fetch",
-                                 "subject01_trial"})
+__all__ = sorted(set(_MODULE) | {"DATASETS", "ENV_VAR", "SUBJECT01", "ChecksumError",
+                                 "DataNotFoundError", "FetchError", "data_dir", "data_path",
+                                 "fetch", "subject01_trial", "subject02_running_trial"})
 
 
 __getattr__, __dir__ = lazy_names(__name__, _MODULE, globals())

@@ -1,13 +1,19 @@
-"""Getting the subject01 example data: download with checksums, or a local folder.
+"""Getting the example data: download with checksums, or a local folder.
 
-The files are OpenSim's public gait10dof18musc example (CC BY 3.0; credit: Ajay Seth,
-Delp et al. 1990, Anderson & Pandy 1999/2001, Yamaguchi & Zajac 1989, the OpenSim
-project), pinned to one commit of opensim-org/opensim-models.
+Two datasets (:data:`DATASETS`), both pinned to one commit of opensim-org/opensim-models
+(CC BY 3.0):
+
+* ``subject01``: OpenSim's gait10dof18musc walking example (credit: Ajay Seth, Delp et
+  al. 1990, Anderson & Pandy 1999/2001, Yamaguchi & Zajac 1989, the OpenSim project);
+* ``subject02-running``: the Hamner 2010 running example (credit: Hamner, Seth & Delp
+  2010, J Biomech 43:2709; Delp et al. 1990; Holzbaur et al. 2005 for the arms; the
+  OpenSim project); ``External_Loads.xml`` is saved as ``subject02_running_grf.xml``.
 
 One setting chooses where they are read from: the environment variable
-``MTG_ENVS_DATA`` names a folder holding them; without it they live in the user cache
-(``$XDG_CACHE_HOME/mtg_envs/opensim-gait10dof18musc``, default ``~/.cache/...``), where
-:func:`fetch` (``mtg-envs data fetch``) downloads them. Every file is checked against
+``MTG_ENVS_DATA`` names subject01's folder, and the other datasets are read from
+folders beside it (``opensim-hamner2010-running``); without it they live in the user
+cache (``$XDG_CACHE_HOME/mtg_envs/<folder>``, default ``~/.cache/...``), where
+:func:`fetch` (``mtg-envs data fetch [--dataset NAME]``) downloads them. Every file is checked against
 its size and sha256; a download is written to a temporary name and renamed only once
 verified, and reading stops at the expected size (a server sending more is refused
 without filling the disk), so a failed or corrupted download never leaves a file
@@ -49,6 +55,32 @@ SUBJECT01 = {
 #: file name -> size in bytes (at the pinned commit)
 SIZES = {'subject01.osim': 235647, 'gait10dof18musc.osim': 206511, 'subject01_walk_IK.mot': 28518, 'subject01_walk_ID.sto': 28532, 'subject01_walk_grf.mot': 223624, 'subject01_walk_grf.xml': 2764, 'subject01_walk.trc': 209181}
 
+RUNNING_URL = ("https://raw.githubusercontent.com/opensim-org/opensim-models/"
+               f"{COMMIT}/Pipelines/Hamner/")
+
+#: file name -> (path under RUNNING_URL, sha256, size in bytes)
+SUBJECT02_RUNNING = {
+    "subject02_scaled.osim": (
+        "outputReference/subject02_scaled.osim",
+        "c5ed343ac70c0158f173e774eec795cf941265165554423b3ea7e0f1c1879dac", 721270),
+    "subject02_running_ik.mot": (
+        "outputReference/ResultsIK/subject02_running_ik.mot",
+        "fcd9398cd940cf031163cd9568394c26a6ddc5ffc20940e80d6d3e6badc6821f", 387582),
+    "subject02_running_grf.mot": (
+        "subject02_running_grf.mot",
+        "ccb32b05cf9078454293418fd5639640243200afa2f437c1cea4cf5ebe2d8580", 89709),
+    "subject02_running_grf.xml": (
+        "External_Loads.xml",
+        "4a41d8e0a4d92a800fd1e254f0b24f3d32c29a26482953582a2d86cfd8e7782e", 2456),
+}
+
+#: dataset -> (folder name, default base URL, {file: (path under the URL, sha256, size)})
+DATASETS = {
+    "subject01": ("opensim-gait10dof18musc", BASE_URL,
+                  {n: (rel, digest, SIZES[n]) for n, (rel, digest) in SUBJECT01.items()}),
+    "subject02-running": ("opensim-hamner2010-running", RUNNING_URL, SUBJECT02_RUNNING),
+}
+
 
 class ChecksumError(RuntimeError):
     """A file's sha256 (or size) differs from the pinned one."""
@@ -62,19 +94,36 @@ class DataNotFoundError(FileNotFoundError):
     """The data folder lacks a file; the message says how to get it."""
 
 
-def cache_dir() -> str:
+def _dataset(name):
+    if name not in DATASETS:
+        raise KeyError(f"unknown dataset {name!r}; known: {sorted(DATASETS)}")
+    return DATASETS[name]
+
+
+def cache_dir(dataset: str = "subject01") -> str:
     root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(root, "mtg_envs", "opensim-gait10dof18musc")
+    return os.path.join(root, "mtg_envs", _dataset(dataset)[0])
 
 
-def data_dir() -> str:
-    """The folder the data are read from: ``$MTG_ENVS_DATA`` if set, else the cache."""
+def data_dir(dataset: str = "subject01") -> str:
+    """The folder a dataset is read from: ``$MTG_ENVS_DATA`` (subject01's folder; the
+    others beside it) if set, else the cache."""
+    folder = _dataset(dataset)[0]
     path = os.environ.get(ENV_VAR)
     if path:
         if not os.path.isdir(path):
             raise DataNotFoundError(f"{ENV_VAR}={path!r} is not a folder")
-        return os.path.abspath(path)
-    return cache_dir()
+        path = os.path.abspath(path)
+        return path if dataset == "subject01" else os.path.join(os.path.dirname(path), folder)
+    return cache_dir(dataset)
+
+
+def _dataset_of(name):
+    for dataset, (_, _, files) in DATASETS.items():
+        if name in files:
+            return dataset
+    known = sorted(n for _, _, files in DATASETS.values() for n in files)
+    raise KeyError(f"unknown data file {name!r}; known: {known}")
 
 
 def sha256(path) -> str:
@@ -86,36 +135,45 @@ def sha256(path) -> str:
 
 
 def data_path(name: str, verify: bool = True) -> str:
-    """Absolute path of one subject01 file in :func:`data_dir`, checksum verified."""
-    if name not in SUBJECT01:
-        raise KeyError(f"unknown data file {name!r}; known: {sorted(SUBJECT01)}")
-    path = os.path.join(data_dir(), name)
+    """Absolute path of one example file (any dataset) in its :func:`data_dir`, checksum
+    verified."""
+    dataset = _dataset_of(name)
+    digest = DATASETS[dataset][2][name][1]
+    path = os.path.join(data_dir(dataset), name)
     if not os.path.isfile(path):
-        how = (f"the folder {ENV_VAR} names" if os.environ.get(ENV_VAR) else
-               "the cache; run `mtg-envs data fetch` (or set "
+        flag = "" if dataset == "subject01" else f" --dataset {dataset}"
+        how = (f"{ENV_VAR} names the folder beside it" if os.environ.get(ENV_VAR)
+               and dataset != "subject01" else f"the folder {ENV_VAR} names"
+               if os.environ.get(ENV_VAR) else
+               f"the cache; run `mtg-envs data fetch{flag}` (or set "
                f"{ENV_VAR} to a folder that holds the files)")
         raise DataNotFoundError(f"{name} is not in {os.path.dirname(path)} ({how})")
     if verify:
         got = sha256(path)
-        if got != SUBJECT01[name][1]:
+        if got != digest:
             raise ChecksumError(f"{path}: sha256 {got} differs from the pinned "
-                                f"{SUBJECT01[name][1]}; the file is not the published one")
+                                f"{digest}; the file is not the published one")
     return path
 
 
-def fetch(dest: str | None = None, base_url: str = BASE_URL, names=None, force=False,
-          progress=True) -> dict:
-    """Download the subject01 files into ``dest`` (default: the cache); return their paths.
+def fetch(dest: str | None = None, base_url: str | None = None, names=None, force=False,
+          progress=True, dataset: str = "subject01") -> dict:
+    """Download a dataset's files into ``dest`` (default: the cache); return their paths.
 
     Files already present with the right checksum are kept (unless ``force``).
     Raises :class:`ChecksumError` (and leaves no file) if a download does not match.
     """
-    dest = dest or cache_dir()
+    _, default_url, files = _dataset(dataset)
+    base_url = base_url or default_url
+    dest = dest or cache_dir(dataset)
+    names = list(files) if names is None else list(names)
+    unknown = [n for n in names if n not in files]
+    if unknown:
+        raise KeyError(f"{unknown} are not files of the dataset {dataset!r}: {sorted(files)}")
     os.makedirs(dest, exist_ok=True)
-    names = list(SUBJECT01) if names is None else list(names)
     out = {}
     for i, name in enumerate(names, 1):
-        rel, digest = SUBJECT01[name]
+        rel, digest, size = files[name]
         path = os.path.join(dest, name)
         if not force and os.path.isfile(path) and sha256(path) == digest:
             if progress:
@@ -128,7 +186,7 @@ def fetch(dest: str | None = None, base_url: str = BASE_URL, names=None, force=F
         _remove_stale_temporaries(dest, name)
         fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=TMP_SUFFIX, dir=dest)
         try:
-            _download(url, fd, name, digest, SIZES[name])
+            _download(url, fd, name, digest, size)
             os.replace(tmp, path)
         finally:
             if os.path.exists(tmp):
@@ -192,3 +250,13 @@ def subject01_trial(cutoff=6.0, threshold=20.0):
                                 data_path("subject01_walk_grf.xml"),
                                 data_path("subject01_walk_ID.sto"),
                                 cutoff=cutoff, threshold=threshold, name="subject01_walk")
+
+
+def subject02_running_trial(cutoff=6.0, threshold=20.0):
+    """The subject02 running trial (Hamner 2010; no ID file: the library's own ID)."""
+    from .trial import GaitTrial
+
+    return GaitTrial.from_files(data_path("subject02_running_ik.mot"),
+                                data_path("subject02_running_grf.mot"),
+                                data_path("subject02_running_grf.xml"),
+                                cutoff=cutoff, threshold=threshold, name="subject02_running")

@@ -20,6 +20,8 @@
 
 from __future__ import annotations
 
+import os
+
 
 import mujoco
 import numpy as np
@@ -27,6 +29,17 @@ from gymnasium.envs.mujoco import MujocoEnv
 
 from ..actuation import MTGActuation
 from ..mtg import MTGOptions, MTGSet
+
+
+def _headless_gl(render_mode) -> None:
+    """Offscreen rendering without a display: MuJoCo's EGL, unless ``MUJOCO_GL`` is set.
+
+    Only when a render is asked for (Gymnasium's renderer reads ``MUJOCO_GL`` when it
+    creates its context, at the first render); ``import mtg_envs`` leaves it alone.
+    """
+    if (render_mode in ("rgb_array", "depth_array", "rgbd_tuple")
+            and "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY")):
+        os.environ["MUJOCO_GL"] = "egl"
 
 
 class MTGMujocoEnv(MujocoEnv):
@@ -56,6 +69,12 @@ class MTGMujocoEnv(MujocoEnv):
                  contact: str | None = None, **kwargs):
         if int(frame_skip) != frame_skip or frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
+        for key in ("width", "height"):
+            value = kwargs.get(key)
+            if value is not None and (isinstance(value, bool) or int(value) != value
+                                      or value < 1):
+                raise ValueError(f"{key} must be a positive integer (pixels), got {value!r}")
+        _headless_gl(kwargs.get("render_mode"))
         self._mtgs = mtgs
         MujocoEnv.__init__(self, xml_file, int(frame_skip), observation_space, **kwargs)
         self.actuation = None

@@ -1,4 +1,4 @@
-"""Tracking real walking with the planar HAT model: ``GaitTrackTorque-v0``, ``GaitTrackMTG-v0``.
+"""Tracking real walking with the planar HAT model: ``GaitTrackTorque-v1``, ``GaitTrackMTG-v1``.
 
 The hat2d model (``assets/hat2d.xml`` / ``hat2d_mtg.xml``) is simulated with ground
 contact (heel and toe spheres) and rewarded for following a reference gait cycle
@@ -25,35 +25,37 @@ Reward: DeepMimic-style ``sum_i w_i exp(-k_i e_i)`` minus effort, with ``e`` the
 errors of the joint angles (rad^2, summed over the 7 joints), joint velocities
 ((rad/s)^2), pelvis position and tilt (m^2 + rad^2), and both feet's positions (m^2,
 summed); effort is the mean squared action (TD) or activation (MTG). ``info`` holds each
-weighted term in ``reward_terms`` and the weights/kernels in ``reward_weights``.
+weighted term flat, Gymnasium-style: ``reward_pose``, ``reward_velocity``,
+``reward_pelvis``, ``reward_feet``, ``reward_effort``, ``reward_assist`` (they sum to the
+reward); the weights and kernels are the attribute ``reward_weights``.
 
-Termination: pelvis height outside ``pelvis_height_range`` (m), pelvis tilt more than
-``max_tilt_error`` (rad) from the reference, RMS joint-angle error above
-``max_pose_error`` (rad), pelvis more than ``max_tx_error`` (m) off the reference, or a
-non-finite state; ``info["termination"]`` names which. Truncation after
-``episode_steps`` (1000) steps is the env's own. At the end of an episode
-(termination or truncation
-limit) ``info`` carries ``tracking_rmse_deg`` (per coordinate, deg; pelvis_tx/ty in m
-under ``tracking_rmse_m``) and, when the trial has ID torques, ``torque_rmse`` (N m per
-joint), both by thesis eq. 9 over the episode's steps.
+Episodes: the ids are registered with ``max_episode_steps=1000`` (8 s): Gymnasium's
+TimeLimit owns the horizon, ``gym.make(id, max_episode_steps=N)`` changes it. The env
+terminates when the pelvis height leaves ``pelvis_height_range`` (m), the pelvis tilt is
+more than ``max_tilt_error`` (rad) from the reference, the RMS joint-angle error exceeds
+``max_pose_error`` (rad), the pelvis is more than ``max_tx_error`` (m) off the reference,
+or the state is not finite (``info["termination"]`` names which); it truncates itself
+only at the end of a non-cyclic reference window. Every step's ``info`` carries the
+episode's statistics so far (thesis eq. 9 over its steps; read them at the last step,
+whoever ended the episode): ``tracking_rmse_deg`` (the 7 joints, deg), ``pelvis_rmse``
+(``tilt_deg``, ``tx_m``, ``ty_m``) and, with the trial's torques, ``torque_rmse`` (N m
+per joint).
 """
 
 from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 from gymnasium import spaces, utils
 
 from ..assets_path import asset_path
-from ..mtg import HAT2D, MTGOptions, MTGSet
+from ..checks import interval, positive_int, real
+from ..models.planar import JOINTS, PELVIS  # noqa: F401  (the HAT's coordinate names)
+from ..mtg import HAT2D, MTGOptions, MTGSet, load_table
 from .base import MTGMujocoEnv
-from .validation import interval, positive_int, real
 from .reference import CyclicReference
-
-JOINTS = ("hip_flexion_r", "knee_angle_r", "ankle_angle_r", "hip_flexion_l", "knee_angle_l",
-          "ankle_angle_l", "lumbar_extension")
-PELVIS = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
 
 #: Ground contact of the gait envs (``contact=`` kwarg): see the module docstring.
 DEFAULT_CONTACT = "smooth"
@@ -111,17 +113,17 @@ class _GaitTrackEnv(MTGMujocoEnv):
             the one the optimal control uses (:mod:`mtg_envs.contact`); ``"mujoco"``:
             MuJoCo's soft contact between the spheres and the floor (the -v0 envs'
             contact before the smooth law existed; committed policies trained on it pin it).
-        episode_steps: the env truncates an episode after this many steps (default
-            1000, 8 s) and reports the episode statistics then. It is the env's own
-            limit, not a TimeLimit wrapper's (whose limit the env could not see).
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"]}
 
-    def __init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights, effort_weight,
-                 assist, assist_weight, reference_steps, pelvis_height_range, max_tilt_error,
-                 max_pose_error, max_tx_error, reset_noise_scale, episode_steps, n_act,
-                 mtg_kwargs, kwargs):
+    def __init__(self, *, n_act, mtg_kwargs, xml_file, frame_skip, trial, cycle_body,
+                 reward_weights, effort_weight, assist, assist_weight, reference_steps,
+                 pelvis_height_range, max_tilt_error, max_pose_error, max_tx_error,
+                 reset_noise_scale, **kwargs):
+        if "episode_steps" in kwargs:
+            raise TypeError("episode_steps was removed in the -v1 envs: Gymnasium's TimeLimit "
+                            "owns the horizon; use gym.make(id, max_episode_steps=N)")
         self._cyclic = bool(kwargs.pop("cyclic_reference", True))
         contact = kwargs.pop("contact", DEFAULT_CONTACT)
         if contact not in ("smooth", "mujoco"):
@@ -160,7 +162,6 @@ class _GaitTrackEnv(MTGMujocoEnv):
         self._max_pose = real("max_pose_error", max_pose_error, low=0, low_open=True)
         self._max_tx = real("max_tx_error", max_tx_error, low=0, low_open=True)
         self._reset_noise_scale = real("reset_noise_scale", reset_noise_scale, low=0)
-        self._episode_steps = positive_int("episode_steps", episode_steps)
         n_obs = 9 + 1 + 10 + n_act + 2 + 9 * len(self._reference_steps)
         obs_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
         kwargs.setdefault("camera_name", "track")
@@ -174,6 +175,16 @@ class _GaitTrackEnv(MTGMujocoEnv):
             raise ValueError(f"{xml_file}: expected the hat2d coordinates, found {names}")
         self._coordinate_names = [m.joint(j).name for j in range(m.njnt)]
         self._joint_dofs = np.array([m.joint(j).dofadr[0] for j in JOINTS])
+        # the actuators that drive the 7 joints directly (motors, MTGs): their torques are
+        # the joint torques compared with the trial's; qfrc_actuator would also hold the
+        # smooth contact's actuators' forces projected onto the joints (J^T f)
+        joint_index = {m.joint(j).id: k for k, j in enumerate(JOINTS)}
+        own = [a for a in range(m.nu) if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
+               and m.actuator_trnid[a, 0] in joint_index]
+        self._joint_actuators = np.array(own, dtype=int)
+        self._joint_actuator_joint = np.array(
+            [joint_index[m.actuator_trnid[a, 0]] for a in own], dtype=int)
+        self._joint_actuator_gear = m.actuator_gear[own, 0].copy()
         self._joint_qpos = np.array([m.joint(j).qposadr[0] for j in JOINTS])
         self._pelvis_qpos = np.array([m.joint(j).qposadr[0] for j in PELVIS])
         self._residual_ids = np.array([m.actuator(f"{p}_residual").id for p in PELVIS])
@@ -186,20 +197,30 @@ class _GaitTrackEnv(MTGMujocoEnv):
         self._step_index = 0
         self._reset_stats()
 
+    def _actuated_joint_torque(self) -> np.ndarray:
+        """Joint torques (N m, JOINTS order) of the joint actuators after the last step."""
+        return np.bincount(self._joint_actuator_joint, minlength=len(JOINTS),
+                           weights=self._joint_actuator_gear
+                           * self.data.actuator_force[self._joint_actuators])
+
     # --- episode bookkeeping -----------------------------------------------------------
     def _reset_stats(self):
         self._n = 0
         self._sq_q = np.zeros(self.model.nq)
         self._sq_tau = np.zeros(len(JOINTS))
-        self._steps_taken = 0
 
-    def _episode_info(self):
-        names = self._coordinate_names
+    def episode_statistics(self) -> dict:
+        """The episode's tracking errors so far (thesis eq. 9 over its steps).
+
+        ``tracking_rmse_deg``: joint -> deg (the 7 joints); ``pelvis_rmse``: ``tilt_deg``,
+        ``tx_m``, ``ty_m``; ``torque_rmse`` (with the trial's torques): joint -> N m.
+        """
         rmse = np.sqrt(self._sq_q / max(self._n, 1))
-        out = {"tracking_rmse_deg": {n: math.degrees(e) for n, e in zip(names, rmse)
-                                     if n not in ("pelvis_tx", "pelvis_ty")},
-               "tracking_rmse_m": {n: float(e) for n, e in zip(names, rmse)
-                                   if n in ("pelvis_tx", "pelvis_ty")}}
+        tx, ty, tilt = rmse[self._pelvis_qpos]
+        out = {"tracking_rmse_deg": {j: math.degrees(rmse[k])
+                                     for j, k in zip(JOINTS, self._joint_qpos)},
+               "pelvis_rmse": {"tilt_deg": math.degrees(tilt), "tx_m": float(tx),
+                               "ty_m": float(ty)}}
         if self.ref.tau is not None:
             tau_rmse = np.sqrt(self._sq_tau / max(self._n, 1))
             out["torque_rmse"] = {j: float(e) for j, e in zip(JOINTS, tau_rmse)}
@@ -288,7 +309,6 @@ class _GaitTrackEnv(MTGMujocoEnv):
         action = self._validate_action(action)
         effort, residual = self._apply(action)
         self._step_index += 1
-        self._steps_taken += 1
         d = self.data
         i, cycles = self.ref.index(self._step_index)
         dq = d.qpos - self.ref.q[i]
@@ -323,15 +343,13 @@ class _GaitTrackEnv(MTGMujocoEnv):
                   else "pelvis position" if abs(dp[0]) > self._max_tx
                   else "pose" if math.sqrt(e_pose / len(JOINTS)) > self._max_pose else None)
         terminated = reason is not None
-        info = {"reward_terms": terms, "reward_weights": dict(w),
-                "phase": self.ref.phase(self._step_index)}
+        info = {f"reward_{k}": v for k, v in terms.items()}
+        info["phase"] = self.ref.phase(self._step_index)
+        info.update(self.episode_statistics())
         if terminated:
             info["termination"] = reason
-        truncated = not terminated and (self._steps_taken >= self._episode_steps
-                                        or self.ref.ended(self._step_index))
+        truncated = not terminated and self.ref.ended(self._step_index)
         self._record_end(terminated or truncated)
-        if terminated or truncated:
-            info.update(self._episode_info())
         if self.render_mode == "human":
             self.render()
         return self._get_obs(), reward, terminated, truncated, info
@@ -342,22 +360,22 @@ class _GaitTrackEnv(MTGMujocoEnv):
         return action_tail * self._residual_peak, float(action_tail @ action_tail) / 3.0
 
 
+def _settings(names: dict) -> dict:
+    """A constructor's keyword arguments from its ``locals()`` (the signature is the list)."""
+    return {k: v for k, v in names.items() if k not in ("self", "kwargs", "__class__")}
+
+
 class GaitTrackTorqueEnv(_GaitTrackEnv, utils.EzPickle):
     """Torque-driven tracking: 7 normalised joint torques (+3 pelvis residuals with assist)."""
 
-    def __init__(self, xml_file="hat2d.xml", frame_skip=4, trial=None, cycle_body="calcn_r",
+    def __init__(self, *, xml_file="hat2d.xml", frame_skip=4, trial=None, cycle_body="calcn_r",
                  reward_weights=None, effort_weight=0.05, assist=False, assist_weight=0.1,
                  reference_steps=(1, 5, 10), pelvis_height_range=(0.75, 1.25),
                  max_tilt_error=0.6, max_pose_error=0.6, max_tx_error=0.5,
-                 reset_noise_scale=0.01, episode_steps=1000, **kwargs):
-        utils.EzPickle.__init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights,
-                                effort_weight, assist, assist_weight, reference_steps,
-                                pelvis_height_range, max_tilt_error, max_pose_error,
-                                max_tx_error, reset_noise_scale, episode_steps, **kwargs)
-        _GaitTrackEnv.__init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights,
-                               effort_weight, assist, assist_weight, reference_steps,
-                               pelvis_height_range, max_tilt_error, max_pose_error,
-                               max_tx_error, reset_noise_scale, episode_steps, 0, {}, kwargs)
+                 reset_noise_scale=0.01, **kwargs):
+        settings = _settings(locals())
+        utils.EzPickle.__init__(self, **settings, **kwargs)
+        _GaitTrackEnv.__init__(self, n_act=0, mtg_kwargs={}, **settings, **kwargs)
         m = self.model
         self._motor_ids = np.array([m.actuator(f"{j}_motor").id for j in JOINTS])
         self.peak_torque = m.actuator_ctrlrange[self._motor_ids, 1].copy()
@@ -377,7 +395,11 @@ class GaitTrackTorqueEnv(_GaitTrackEnv, utils.EzPickle):
         return float(torques @ torques) / 7.0, res_effort
 
     def _joint_torque(self):
-        return self.data.qfrc_actuator[self._joint_dofs]
+        return self._actuated_joint_torque()
+
+
+_MTG_KWARGS = ("activation_dynamics", "passive", "damping", "smooth_fv", "mtg_params",
+               "mtg_backend", "mtg_implicit")
 
 
 class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
@@ -391,32 +413,24 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
     dependence integrated implicitly, :mod:`mtg_envs.actuation`).
     """
 
-    def __init__(self, xml_file="hat2d_mtg.xml", frame_skip=4, trial=None,
+    def __init__(self, *, xml_file="hat2d_mtg.xml", frame_skip=4, trial=None,
                  cycle_body="calcn_r", reward_weights=None, effort_weight=0.05, assist=False,
                  assist_weight=0.1, reference_steps=(1, 5, 10),
                  pelvis_height_range=(0.75, 1.25), max_tilt_error=0.6, max_pose_error=0.6,
-                 max_tx_error=0.5, reset_noise_scale=0.01, episode_steps=1000,
-                 activation_dynamics=True, passive=False, damping=False, smooth_fv=False,
-                 mtg_params: MTGSet = HAT2D, mtg_backend="auto", mtg_implicit=True, **kwargs):
-        from ..mtg import load_table
-
-        utils.EzPickle.__init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights,
-                                effort_weight, assist, assist_weight, reference_steps,
-                                pelvis_height_range, max_tilt_error, max_pose_error,
-                                max_tx_error, reset_noise_scale, episode_steps,
-                                activation_dynamics, passive,
-                                damping, smooth_fv, mtg_params, mtg_backend, mtg_implicit,
-                                **kwargs)
-        mtg_params = load_table(mtg_params)  # a table, a bundled name or a JSON path
-        mtg_kwargs = dict(mtgs=mtg_params, activation_dynamics=activation_dynamics,
+                 max_tx_error=0.5, reset_noise_scale=0.01, activation_dynamics=True,
+                 passive=False, damping=False, smooth_fv=False, mtg_params: MTGSet = HAT2D,
+                 mtg_backend="auto", mtg_implicit=True, **kwargs):
+        settings = _settings(locals())
+        utils.EzPickle.__init__(self, **settings, **kwargs)
+        for k in _MTG_KWARGS:
+            settings.pop(k)
+        table = load_table(mtg_params)  # a table, a bundled name or a JSON path
+        mtg_kwargs = dict(mtgs=table, activation_dynamics=activation_dynamics,
                           mtg_backend=mtg_backend, mtg_implicit=mtg_implicit,
                           mtg_options=MTGOptions(passive=passive, damping=damping,
                                                  smooth_fv=smooth_fv))
-        _GaitTrackEnv.__init__(self, xml_file, frame_skip, trial, cycle_body, reward_weights,
-                               effort_weight, assist, assist_weight, reference_steps,
-                               pelvis_height_range, max_tilt_error, max_pose_error,
-                               max_tx_error, reset_noise_scale, episode_steps,
-                               2 * len(mtg_params.joints), mtg_kwargs, kwargs)
+        _GaitTrackEnv.__init__(self, n_act=2 * len(table.joints), mtg_kwargs=mtg_kwargs,
+                               **settings, **kwargs)
         self._damping = bool(damping)
         self._set_action_space()
 
@@ -438,7 +452,7 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
         return float(a @ a) / n, res_effort
 
     def _joint_torque(self):
-        tau = self.data.qfrc_actuator[self._joint_dofs]
+        tau = self._actuated_joint_torque()
         if self._damping:
             tau = tau + self.data.qfrc_passive[self._joint_dofs]
         return tau

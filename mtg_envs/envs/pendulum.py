@@ -1,7 +1,7 @@
 """The thesis' predictive pendulum task (section 3.1) as two Gymnasium environments.
 
-``mtg_envs/PendulumTorque-v0``: one motor ``M_z`` in [-10, 10] N m (Table 1, left).
-``mtg_envs/PendulumMTG-v0``: a flexor and an extensor MTG (Table 1, right), optionally
+``mtg_envs/PendulumTorque-v1``: one motor ``M_z`` in [-10, 10] N m (Table 1, left).
+``mtg_envs/PendulumMTG-v1``: a flexor and an extensor MTG (Table 1, right), optionally
 with the reserve actuator ``tau_reserve`` in [-10, 10] N m.
 
 Task: start at rest at ``q_ini`` and be at rest at ``q_fin`` when the horizon ends.
@@ -35,7 +35,7 @@ from gymnasium import spaces, utils
 from ..assets_path import asset_path
 from ..mtg import PENDULUM, MTGOptions, MTGSet
 from .base import MTGMujocoEnv
-from .validation import interval, real
+from ..checks import interval, real
 
 #: The four simulations of the thesis' Figure 13: (q_ini, q_fin) in degrees.
 PRESETS_DEG = {"I": (-70.0, -20.0), "II": (-20.0, -70.0), "III": (-70.0, 70.0),

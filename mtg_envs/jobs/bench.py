@@ -19,8 +19,8 @@ import mujoco
 import numpy as np
 
 REFERENCE = "Walker2d-v5"
-ENV_IDS = ("Walker2d-v5", "InvertedPendulum-v5", "mtg_envs/PendulumTorque-v0",
-           "mtg_envs/PendulumMTG-v0", "mtg_envs/GaitTrackTorque-v0", "mtg_envs/GaitTrackMTG-v0")
+ENV_IDS = ("Walker2d-v5", "InvertedPendulum-v5", "mtg_envs/PendulumTorque-v1",
+           "mtg_envs/PendulumMTG-v1", "mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1")
 
 
 def _timed(fn, seconds):
@@ -98,8 +98,8 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
     import mtg_envs  # noqa: F401  (registers the environments)
 
     cases = [(env_id, env_id, {}) for env_id in env_ids]
-    if "mtg_envs/GaitTrackMTG-v0" in env_ids:
-        cases.append(("mtg_envs/GaitTrackMTG-v0 (numpy MTG)", "mtg_envs/GaitTrackMTG-v0",
+    if "mtg_envs/GaitTrackMTG-v1" in env_ids:
+        cases.append(("mtg_envs/GaitTrackMTG-v1 (numpy MTG)", "mtg_envs/GaitTrackMTG-v1",
                       {"mtg_backend": "numpy"}))
     rates = {}
     for r in range(rounds):

@@ -1,7 +1,7 @@
 """The tracking optimum as a feedback controller in a gait env: ``mtg-envs control-gait``.
 
 Builds :class:`mtg_envs.control.CycleLQR` around the periodic contact-tracking optimum of
-the env's own cycle (TD: ``GaitTrackTorque-v0``; MTG: ``GaitTrackMTG-v0`` with Table 3
+the env's own cycle (TD: ``GaitTrackTorque-v1``; MTG: ``GaitTrackMTG-v1`` with Table 3
 or a fitted table; smooth contact, no assist) and plays seeded 1000-step episodes:
 
 * open loop: the optimum's controls alone (the nominal actions by reference frame),
@@ -32,9 +32,9 @@ def _env(model, fitted_table):
     import mtg_envs  # noqa: F401
 
     if model == "TD":
-        return gym.make("mtg_envs/GaitTrackTorque-v0")
+        return gym.make("mtg_envs/GaitTrackTorque-v1")
     table = fitted_table if model == "MTG-fitted" else "hat2d"
-    return gym.make("mtg_envs/GaitTrackMTG-v0", mtg_params=table)
+    return gym.make("mtg_envs/GaitTrackMTG-v1", mtg_params=table)
 
 
 def open_loop_drift(env, ctrl, seeds, steps=500):
@@ -82,8 +82,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
     per_episode = [{"seed": r["seed"], "full": r["full"], "length": r["length"],
                     "termination": r.get("termination"),
                     "mean_joint_rmse_deg": float(np.mean(
-                        [v for k, v in r["tracking_rmse_deg"].items()
-                         if not k.startswith("pelvis")]))} for r in records]
+                        list(r["tracking_rmse_deg"].values())))} for r in records]
     full_rmse = [e["mean_joint_rmse_deg"] for e in per_episode if e["full"]]
     out = {"model": model, "env": env.spec.id, "fitted_table": fitted_table,
            "controller": "periodic TVLQR around the periodic contact-tracking optimum",
@@ -105,7 +104,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
     rm = out["mean_joint_rmse_deg_full"]
     print(f"  open loop within {DRIFT_DEG:g} deg for {out['open_loop_within_5deg_s']['mean']:.2f} s "
           f"(mean of {episodes}); feedback: {100 * out['full_fraction']:.0f} % full "
-          f"{env.unwrapped._episode_steps}-step episodes"
+          f"{env.spec.max_episode_steps}-step episodes"
           + (f", {rm:.2f} deg mean joint RMSE (full ones)" if rm is not None else ""))
     print(f"wrote {out_dir}/results.json" + (", episodes.png" if plot else ""))
     return out

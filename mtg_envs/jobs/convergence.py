@@ -14,17 +14,17 @@ from __future__ import annotations
 import json
 import os
 
-from ..envs.convergence import (GAIT_NO_TERMINATION, linearisation_residual,
+from ..analysis.convergence import (GAIT_NO_TERMINATION, linearisation_residual,
                                 timestep_convergence)
 
 CASES = (
     # label, env id, kwargs, reset phase, env steps
-    ("gait", "mtg_envs/GaitTrackMTG-v0", GAIT_NO_TERMINATION, 0.3, 40),
-    ("pendulum", "mtg_envs/PendulumMTG-v0", {}, None, 100),
+    ("gait", "mtg_envs/GaitTrackMTG-v1", GAIT_NO_TERMINATION, 0.3, 40),
+    ("pendulum", "mtg_envs/PendulumMTG-v1", {}, None, 100),
 )
 #: MuJoCo's own sensitivity to the timestep with contact: the torque-driven twin, no
 #: torques at all, from the same state (the baseline for the MTG env's contact case).
-TD_BASELINE = ("mtg_envs/GaitTrackTorque-v0", GAIT_NO_TERMINATION, 0.3, 40)
+TD_BASELINE = ("mtg_envs/GaitTrackTorque-v1", GAIT_NO_TERMINATION, 0.3, 40)
 
 
 def run_convergence(out_dir="out/convergence", seed=0, timesteps=(0.002, 0.001, 0.0005)):

@@ -87,7 +87,7 @@ def run_demo(out_dir: str = "out/demo", presets=("I", "II", "III", "IV"), gait=T
     """
     os.makedirs(out_dir, exist_ok=True)
     results = {}
-    for env_id in ("mtg_envs/PendulumTorque-v0", "mtg_envs/PendulumMTG-v0"):
+    for env_id in ("mtg_envs/PendulumTorque-v1", "mtg_envs/PendulumMTG-v1"):
         env = gym.make(env_id, render_mode="rgb_array")
         policy = PendulumController(env)
         for name in presets:

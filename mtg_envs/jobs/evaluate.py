@@ -84,7 +84,7 @@ def _gait_ocp(env, kind):
 
 def _same_problem_note(config):
     """Why an MTG pendulum run is not the OCP's problem, or ''."""
-    if config.env_id.endswith("PendulumMTG-v0"):
+    if config.env_id.endswith("PendulumMTG-v1"):
         kw = config.eval_kwargs()
         missing = [k for k in ("reserve", "smooth_fv") if not kw.get(k)]
         if missing:

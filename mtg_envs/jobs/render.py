@@ -41,7 +41,7 @@ def _writer(path, frame_s):
     return imageio.get_writer(path, fps=1.0 / frame_s)
 
 
-def render_reference(path, env_id="mtg_envs/GaitTrackTorque-v0", cycles=1, width=480,
+def render_reference(path, env_id="mtg_envs/GaitTrackTorque-v1", cycles=1, width=480,
                      height=360, **env_kwargs) -> int:
     """Play the env's reference through its model; return the number of frames written."""
     env = gym.make(env_id, render_mode="rgb_array", width=width, height=height, **env_kwargs)
@@ -86,7 +86,7 @@ def _policy_env(policy, env_id, width, height, env_kwargs):
     return env, Policy(model, normalizer)
 
 
-def render_rollout(path, env_id="mtg_envs/GaitTrackTorque-v0", policy="zero", steps=250,
+def render_rollout(path, env_id="mtg_envs/GaitTrackTorque-v1", policy="zero", steps=250,
                    seed=0, width=480, height=360, **env_kwargs) -> dict:
     """Record one episode (at most ``steps`` env steps); return its length and return."""
     env, choose = _policy_env(policy, env_id, width, height, env_kwargs)

@@ -38,6 +38,15 @@ import numpy as np
 
 from .osim import OsimFormatError
 
+#: The planar HAT's coordinates, named once for the envs, the optimal control and the jobs:
+#: the pelvis (m, m, rad), the 7 actuated joints in the envs' action order, and the same
+#: joints in the order of the thesis' tables (7 and 8 onwards).
+PELVIS = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
+JOINTS = ("hip_flexion_r", "knee_angle_r", "ankle_angle_r", "hip_flexion_l", "knee_angle_l",
+          "ankle_angle_l", "lumbar_extension")
+TABLE_JOINTS = ("lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r",
+                "knee_angle_l", "ankle_angle_r", "ankle_angle_l")
+
 MAP_TEXT = "mtg_envs_coordinate_map"
 
 #: A hinge is sagittal within 30 deg of the sagittal normal (cos 30 deg).

@@ -195,15 +195,40 @@ def capacity(samples: TorqueSamples, mtgs: MTGSet, smooth_fv: bool = True):
 
 def shortfall(samples: TorqueSamples, mtgs: MTGSet, a_max: float = 1.0,
               smooth_fv: bool = True) -> dict:
-    """Per joint: the fraction of frames whose torque the MTG pulling its way cannot
-    produce at activation ``a_max``, and the RMS and largest gap (N m)."""
+    """Where the MTGs cannot produce the samples' torques on the samples' motion.
+
+    The library's one capacity check (identification, reproduction, tracking reports).
+    Per frame and joint, the MTG pulling the way of ``tau`` at activation ``a_max`` gives
+    ``a_max * tau0 * fA * fV`` (:func:`capacity`, no passive element); the shortfall is how
+    much ``|tau|`` exceeds it. Returns ``{joint: {"frames_short": fraction of frames,
+    "rms_shortfall": N m (RMS over all frames), "max_shortfall": N m, "mtg": "flexor" /
+    "extensor" (the one most often short, None if none), "fA", "fV": its mean fA and fV
+    over its short frames}}``.
+    """
+    from .curves import active_torque_angle, force_velocity
+
     flex, ext = capacity(samples, mtgs, smooth_fv)
-    cap = np.where(samples.tau > 0, flex, ext)
-    gap = np.maximum(np.abs(samples.tau) - a_max * cap, 0.0)
-    return {j: {"frames_short": float(np.mean(gap[:, k] > 1e-9)),
-                "rms_gap": float(np.sqrt(np.mean(gap[:, k] ** 2))),
-                "max_gap": float(gap[:, k].max()) if len(gap) else 0.0}
-            for k, j in enumerate(samples.joint_names)}
+    flexing = samples.tau > 0
+    gap = np.maximum(np.abs(samples.tau) - a_max * np.where(flexing, flex, ext), 0.0)
+    sub = MTGSet(mtgs.name, tuple(mtgs[j] for j in samples.joint_names), mtgs.source)
+    P = sub.arrays()
+    theta, theta_dot = samples.theta[:, P.joint_of], samples.theta_dot[:, P.joint_of]
+    fa = active_torque_angle(theta, P.h, P.k, P.p)
+    fv = force_velocity(P.lengthening_gain * theta_dot, smooth=smooth_fv)
+    out = {}
+    for k, j in enumerate(samples.joint_names):
+        short = gap[:, k] > 1e-9
+        n_flex, n_ext = int(np.sum(short & flexing[:, k])), int(np.sum(short & ~flexing[:, k]))
+        main = None if not short.any() else "flexor" if n_flex >= n_ext else "extensor"
+        sel = short & (flexing[:, k] if main == "flexor" else ~flexing[:, k])
+        m = 2 * k + (main == "extensor")
+        out[j] = {"frames_short": float(np.mean(short)) if len(short) else 0.0,
+                  "rms_shortfall": float(np.sqrt(np.mean(gap[:, k] ** 2))) if len(gap) else 0.0,
+                  "max_shortfall": float(gap[:, k].max()) if len(gap) else 0.0,
+                  "mtg": main,
+                  "fA": float(np.mean(fa[sel, m])) if main else None,
+                  "fV": float(np.mean(fv[sel, m])) if main else None}
+    return out
 
 
 # -------------------------------------------------------------------------- the fit

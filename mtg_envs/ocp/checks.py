@@ -1,16 +1,16 @@
 """Argument checks of the optimal control entry points, before anything is built.
 
-Each check raises ``ValueError`` (``TypeError`` for a wrong type) with one line that
+The scalar checks are :mod:`mtg_envs.checks`' (shared with the environments); here are
+the optimal control's own: solver options, meshes, bounds. Each check raises ``ValueError`` (``TypeError`` for a wrong type) with one line that
 names the argument, what it was and what is allowed, instead of an error from deep in
 CasADi or numpy (or, worse, a "successful" solve of a degenerate problem).
 """
 
 from __future__ import annotations
 
-import math
-from numbers import Integral, Real
-
 import numpy as np
+
+from ..checks import choice, positive_int, real  # noqa: F401  (checks.real, ...)
 
 #: IPOPT linear solvers that CasADi's wheels carry. The HSL solvers (ma27, ma57, ma86,
 #: ma97) and pardiso are absent: IPOPT fails with a bogus iteration count, and ma97
@@ -18,37 +18,11 @@ import numpy as np
 LINEAR_SOLVERS = ("mumps", "spral")
 
 
-def choice(name, value, allowed):
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {list(allowed)}, got {value!r}")
-    return value
-
-
-def positive_int(name, value, minimum=1):
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def number(name, value, *, low=None, high=None, low_open=False):
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    if low is not None and (value <= low if low_open else value < low):
-        raise ValueError(f"{name} must be {'>' if low_open else '>='} {low:g}, got {value:g}")
-    if high is not None and value > high:
-        raise ValueError(f"{name} must be <= {high:g}, got {value:g}")
-    return value
-
-
 def solver_options(tol=1e-6, max_iter=1000, print_level=0, linear_solver="mumps",
                    ipopt_options=None):
-    number("tol", tol, low=0, low_open=True)
+    real("tol", tol, low=0, low_open=True)
     positive_int("max_iter", max_iter)
-    if isinstance(print_level, bool) or not isinstance(print_level, Integral) \
-            or not 0 <= print_level <= 12:
+    if positive_int("print_level", print_level, minimum=0) > 12:
         raise ValueError(f"print_level must be an integer in [0, 12], got {print_level!r}")
     choice("linear_solver", linear_solver, LINEAR_SOLVERS)
     if ipopt_options is not None and not isinstance(ipopt_options, dict):

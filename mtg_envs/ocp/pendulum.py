@@ -113,29 +113,29 @@ def predict(kind: str, simulation: str = "I", scheme: str = "hermite-simpson",
     checks.choice("scheme", scheme, SCHEMES)
     checks.positive_int("intervals", intervals)
     try:
-        t_lo, t_hi = (checks.number("time_bounds", t, low=0, low_open=True) for t in time_bounds)
+        t_lo, t_hi = (checks.real("time_bounds", t, low=0, low_open=True) for t in time_bounds)
     except (TypeError, ValueError):
         raise ValueError(f"time_bounds must be a pair 0 < T_min < T_max in s, got "
                          f"{time_bounds!r}") from None
     if not t_lo < t_hi:
         raise ValueError(f"time_bounds must have T_min < T_max, got {time_bounds!r}")
     if final_time is not None:
-        checks.number("final_time", final_time, low=T_MIN, high=T_MAX)
+        checks.real("final_time", final_time, low=T_MIN, high=T_MAX)
     starts = list(starts)
     if not starts:
         raise ValueError("starts must hold at least one (T_guess, detour) initial guess")
     for k, st in enumerate(starts):
         if not (isinstance(st, (tuple, list)) and len(st) == 2):
             raise ValueError(f"starts[{k}] must be a pair (T_guess s, detour rad), got {st!r}")
-        checks.number(f"starts[{k}] T_guess", st[0], low=0, low_open=True)
-        checks.number(f"starts[{k}] detour", st[1])
+        checks.real(f"starts[{k}] T_guess", st[0], low=0, low_open=True)
+        checks.real(f"starts[{k}] detour", st[1])
     checks.solver_options(**{k: v for k, v in solver_kwargs.items()
                              if k in ("tol", "max_iter", "print_level", "linear_solver",
                                       "ipopt_options")})
     sim_ini, sim_fin = preset(simulation)
     lim = Q_LIMIT
-    q_ini = sim_ini if q_ini is None else checks.number("q_ini", q_ini, low=-lim, high=lim)
-    q_fin = sim_fin if q_fin is None else checks.number("q_fin", q_fin, low=-lim, high=lim)
+    q_ini = sim_ini if q_ini is None else checks.real("q_ini", q_ini, low=-lim, high=lim)
+    q_fin = sim_fin if q_fin is None else checks.real("q_fin", q_fin, low=-lim, high=lim)
     if final_time is not None:  # only the detours differ between starts
         starts = list({amp: (T, amp) for T, amp in starts}.values())
     tried = []

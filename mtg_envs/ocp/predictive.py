@@ -118,13 +118,13 @@ def check_request(model: mujoco.MjModel, kind, speed, duration_bounds, mesh_inte
         raise ValueError("predictive walking needs foot contact spheres: the model declares "
                          "none (<custom><text name=\"smooth_contact_spheres\">; the models of "
                          "`mtg-envs convert-osim` have them)")
-    t_min, t_max = (checks.number(n, v, low=0, low_open=True)
+    t_min, t_max = (checks.real(n, v, low=0, low_open=True)
                     for n, v in zip(("duration_bounds[0]", "duration_bounds[1]"),
                                     duration_bounds))
     if not t_min < t_max:
         raise ValueError(f"duration bounds contradict each other: min {t_min:g} s is not "
                          f"below max {t_max:g} s")
-    checks.number("speed", speed, low=0, low_open=True)
+    checks.real("speed", speed, low=0, low_open=True)
     if speed > 3.0:
         raise ValueError(f"speed {speed:g} m/s is beyond walking (the bounds allow up to "
                          "3 m/s; running needs flight phases this problem does not have)")

@@ -53,6 +53,7 @@ from ..dynamics.belt import belt_speed
 from ..dynamics.trial_id import (check_in_joint_ranges, dof_order, in_model_coordinates, rmse,
                                  with_inverse_dynamics)
 from ..models.osim_to_mjcf import R_WORLD
+from ..models.planar import PELVIS, TABLE_JOINTS  # noqa: F401  (the HAT's names, once)
 from ..mtg import HAT2D, MTGOptions, activations_for, expand, joint_torques
 from . import checks
 from .transcription import SCHEMES, Problem, solve
@@ -76,11 +77,6 @@ MESH_DENSITY = 60.0
 def default_mesh_intervals(duration_s: float) -> int:
     """The tracking mesh of a window of ``duration_s`` seconds: :data:`MESH_DENSITY`."""
     return max(1, int(round(duration_s * MESH_DENSITY)))
-
-#: Joint order of the thesis' tables (7 and 8 onwards).
-TABLE_JOINTS = ("lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r",
-                "knee_angle_l", "ankle_angle_r", "ankle_angle_l")
-PELVIS = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
 
 
 @dataclass
@@ -463,13 +459,13 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     if reserve_weight is not None:
         if kind != "MTG":
             raise ValueError("reserve_weight applies to MTG tracking only")
-        checks.number("reserve_weight", reserve_weight, low=0, low_open=True)
+        checks.real("reserve_weight", reserve_weight, low=0, low_open=True)
     if weights is not None:
         n = 3 if kind == "TD" else 4
         if len(weights) != n:
             raise ValueError(f"weights of {kind} tracking are {n} numbers, got {len(weights)}")
         for k, w in enumerate(weights):
-            checks.number(f"weights[{k}]", w, low=0)
+            checks.real(f"weights[{k}]", w, low=0)
     checks.solver_options(**{k: v for k, v in solver_kwargs.items()
                              if k in ("tol", "max_iter", "print_level", "linear_solver",
                                       "ipopt_options")})
@@ -484,7 +480,7 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
     if weights is None and kind == "MTG":
         weights = COST_FUNCTIONS[cost]
-    checks.number("grf_weight", grf_weight, low=0)
+    checks.real("grf_weight", grf_weight, low=0)
     if excitation_bounds and kind != "MTG":
         raise ValueError("excitation_bounds applies to MTG tracking only")
     problem = build(data, model, kind, weights, opts, mesh_intervals, reserve_weight, grf,
@@ -530,44 +526,13 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
 
 
 def capacity_shortfall(data: TrackingData, options: MTGOptions = MTGOptions(smooth_fv=True)):
-    """Where the MTGs cannot produce the experimental torques on the experimental motion.
-
-    For every frame and joint, the MTG pulling in the direction of ``tau_exp`` at full
-    activation gives ``tau0 * fA * fV``; the shortfall is how much ``|tau_exp|`` exceeds it.
-    Returns ``{joint: {"frames_short": fraction, "rms_shortfall": N m, "max_shortfall":
-    N m, "mtg": "flexor"/"extensor" most often short, "fA": mean fA, "fV": mean fV of
-    that MTG over its short frames}}``: what the tracking must trade coordinates for.
-    """
-    from ..mtg import active_torque_angle, force_velocity
+    """Where the MTGs cannot produce the experimental torques on the experimental motion:
+    :func:`mtg_envs.mtg.identify.shortfall` (the one capacity check) on the data's
+    frames, at full activation. What the tracking must trade coordinates for."""
+    from ..mtg.identify import TorqueSamples, shortfall
 
     mtgs = data.mtgs
-    P = mtgs.arrays()
-    hat = data.hat_dofs
-    col = dict(zip(mtgs.joint_names, data.hat_tau_cols))
-    out = {}
-    short = {j: [] for j in mtgs.joint_names}
-    for i in range(len(data.t)):
-        theta, theta_dot = expand(data.q[i, hat], P), expand(data.qdot[i, hat], P)
-        fa = active_torque_angle(theta, P.h, P.k, P.p)
-        fv = force_velocity(P.lengthening_gain * theta_dot, smooth=options.smooth_fv)
-        cap = P.torque_scale * fa * fv
-        for k, j in enumerate(mtgs.joint_names):
-            want = data.tau[i, col[j]]
-            m = 2 * k if want * cap[2 * k] > 0 else 2 * k + 1
-            gap = abs(want) - abs(cap[m])
-            if gap > 0:
-                short[j].append((gap, "flexor" if m % 2 == 0 else "extensor", fa[m], fv[m]))
-    n = len(data.t)
-    for j in mtgs.joint_names:
-        rows = short[j]
-        gaps = np.array([r[0] for r in rows]) if rows else np.zeros(0)
-        kinds = [r[1] for r in rows]
-        main = max(set(kinds), key=kinds.count) if kinds else None
-        sel = [r for r in rows if r[1] == main]
-        out[j] = {"frames_short": len(rows) / n,
-                  "rms_shortfall": float(np.sqrt(np.sum(gaps ** 2) / n)),
-                  "max_shortfall": float(gaps.max()) if len(gaps) else 0.0,
-                  "mtg": main,
-                  "fA": float(np.mean([r[2] for r in sel])) if sel else None,
-                  "fV": float(np.mean([r[3] for r in sel])) if sel else None}
-    return out
+    samples = TorqueSamples.from_model_coordinates(
+        mtgs, data.q[:, data.hat_dofs], data.qdot[:, data.hat_dofs],
+        data.tau[:, list(data.hat_tau_cols)])
+    return shortfall(samples, mtgs, 1.0, options.smooth_fv)

@@ -165,7 +165,7 @@ def check_problem(problem: Problem) -> None:
         if len(problem.T) != 3:
             raise ValueError(f"T must be a fixed time or (T_min, T_max, T_guess), got "
                              f"{problem.T!r}")
-        t_min, t_max, t_guess = (checks.number(n, v) for n, v in
+        t_min, t_max, t_guess = (checks.real(n, v) for n, v in
                                  zip(("T_min", "T_max", "T_guess"), problem.T))
         if not 0 < t_min < t_max:
             raise ValueError(f"the final time bounds must satisfy 0 < T_min < T_max, got "
@@ -173,7 +173,7 @@ def check_problem(problem: Problem) -> None:
         if not t_min <= t_guess <= t_max:
             raise ValueError(f"T_guess {t_guess:g} is outside [{t_min:g}, {t_max:g}]")
     else:
-        checks.number("T (final time, s)", problem.T, low=0, low_open=True)
+        checks.real("T (final time, s)", problem.T, low=0, low_open=True)
     for name, fun, sizes in (("boundary", problem.boundary, (nx, nx, 1)),
                              ("objective", problem.objective, (1, nx, nx, 1))):
         if fun is not None and tuple(fun.size1_in(i) for i in range(fun.n_in())) != sizes:

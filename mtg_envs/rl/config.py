@@ -146,6 +146,25 @@ def _read_with_base(path, seen):
     return merged
 
 
+def _check_env_id(env_id: str, where: str) -> None:
+    """A registered id; the library's -v0 ids were renamed -v1 (the same envs)."""
+    import gymnasium as gym
+
+    import mtg_envs  # noqa: F401  (registers the ids)
+
+    if env_id in gym.registry:
+        return
+    renamed = env_id[:-3] + "-v1" if env_id.endswith("-v0") else None
+    if env_id.startswith("mtg_envs/") and renamed in gym.registry:
+        raise ConfigError(f"{where}: env_id {env_id} is now {renamed} (the same env, with "
+                          "its max_episode_steps registered and flat reward_* info keys): "
+                          f"write env_id = \"{renamed}\" in the configuration")
+    known = sorted(i for i in gym.registry if i.startswith("mtg_envs/"))
+    hint = "" if env_id.startswith("mtg_envs/") else " (or an id Gymnasium knows)"
+    raise ConfigError(f"{where}: env_id {env_id!r} is not registered; the library's: "
+                      f"{known}{hint}")
+
+
 def parse_config(raw: dict, name: str, path: str = "") -> TrainConfig:
     where = path or name
     known = {f.name for f in fields(TrainConfig)} - {"name", "path"}
@@ -158,6 +177,7 @@ def parse_config(raw: dict, name: str, path: str = "") -> TrainConfig:
     for key in ("source", "env_id", "algo", "policy"):
         if key in raw and not (isinstance(raw[key], str) and raw[key]):
             raise ConfigError(f"{where}: {key} must be a non-empty string")
+    _check_env_id(raw["env_id"], where)
     for key in _INT:
         if key in raw:
             v = raw[key]

@@ -9,7 +9,7 @@ episode:
   terms: what the OCP minimises), ``cost_terms``, ``final_angle_error_deg``,
   ``final_velocity`` (rad/s), ``task``, and the trajectory (``t``, ``q``, ``qdot``,
   ``action``);
-* gait: ``tracking_rmse_deg`` and ``tracking_rmse_m`` (thesis eq. 9 over the episode),
+* gait: ``tracking_rmse_deg`` (joints) and ``pelvis_rmse`` (thesis eq. 9 over the episode),
   ``torque_rmse`` (N m, against the trial's ID), ``full`` (it reached the time limit),
   ``cycles`` (gait cycles walked: steps over the reference cycle's steps), and the
   trajectory (``t``, ``qpos``, ``qpos_ref``, ``ref_index``: the reference frame);
@@ -128,7 +128,7 @@ def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_lis
             rec["cycles"] = rec["length"] / base.steps_per_cycle
             if assisted:
                 rec["assist"] = assist_stats(assist, base.assist_peak, weight)
-            for key in ("tracking_rmse_deg", "tracking_rmse_m", "torque_rmse"):
+            for key in ("tracking_rmse_deg", "pelvis_rmse", "torque_rmse"):
                 if key in info:
                     rec[key] = dict(info[key])
             if keep_trajectories:
@@ -172,14 +172,12 @@ def summarise(records: list[dict]) -> dict:
         out["terminations"] = {k: ended.count(k) for k in sorted(set(ended))}
         if "assist" in records[0]:  # each figure averaged over the episodes
             out["assist"] = mean_assist([r["assist"] for r in records])
-        for key in ("tracking_rmse_deg", "tracking_rmse_m", "torque_rmse"):
+        for key in ("tracking_rmse_deg", "pelvis_rmse", "torque_rmse"):
             rows = [r[key] for r in records if key in r]
             if rows:
                 names = list(rows[0])
                 out[key] = {n: float(np.mean([row[n] for row in rows])) for n in names}
-                # the mean over the joints, as the OCP's tables have it (no pelvis)
-                joints = [n for n in names if not n.startswith("pelvis")]
-                if joints:
+                if key != "pelvis_rmse":  # the mean over the joints, as the OCP's tables
                     out[f"mean_joint_{key}"] = _mean_std(
-                        [np.mean([row[n] for n in joints]) for row in rows])
+                        [np.mean([row[n] for n in names]) for row in rows])
     return out

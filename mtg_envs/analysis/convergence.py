@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import tempfile
 from dataclasses import dataclass, field
 
@@ -228,7 +227,7 @@ def timestep_convergence(env_id: str, timesteps=(0.002, 0.0005), reference_times
     return result
 
 
-def linearisation_residual(env_id="mtg_envs/GaitTrackMTG-v0", steps=125, seed=0, phase=0.3,
+def linearisation_residual(env_id="mtg_envs/GaitTrackMTG-v1", steps=125, seed=0, phase=0.3,
                            env_kwargs=None) -> dict:
     """How far the torque a physics step integrates is from the MTG model's own torque.
 

@@ -1,4 +1,9 @@
-"""Checks of environment arguments, with errors that say what was wrong and what is allowed."""
+"""Argument checks shared by the environments, the optimal control and the jobs.
+
+Each check returns the value in its canonical type, or raises ``ValueError``
+(``TypeError`` for a wrong type) with one line naming the argument, what it was and what
+is allowed, before anything is built.
+"""
 
 from __future__ import annotations
 
@@ -27,11 +32,19 @@ def real(name: str, value, *, low: float | None = None, high: float | None = Non
     return value
 
 
-def positive_int(name: str, value) -> int:
-    """``value`` as an int >= 1 (any integral type, not bool)."""
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+def positive_int(name: str, value, minimum: int = 1) -> int:
+    """``value`` as an int >= ``minimum`` (any integral type, not bool)."""
+    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
+        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise ValueError(f"{name} must be {what}, got {value!r}")
     return int(value)
+
+
+def choice(name: str, value, allowed):
+    """``value`` if it is one of ``allowed``."""
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {list(allowed)}, got {value!r}")
+    return value
 
 
 def interval(name: str, value) -> tuple[float, float]:

@@ -1,0 +1,46 @@
+"""What the CLI's commands share: the one-line user error and the checks of paths."""
+
+from __future__ import annotations
+
+import os
+
+
+class UserError(Exception):
+    """A mistake in the command line: printed as one line, exit status 2."""
+
+
+def check_fitted_table(option, models, fitted_table):
+    """MTG-fitted needs an existing --fitted-table (one line otherwise)."""
+    if "MTG-fitted" not in models:
+        return
+    if not fitted_table:
+        raise UserError(f"{option} MTG-fitted needs --fitted-table (run `mtg-envs fit-mtg` "
+                        "first: it writes out/fit_mtg/tables/hat2d-outside-cycle.json)")
+    if not os.path.isfile(fitted_table):
+        raise UserError(f"{fitted_table}: no such file (run `mtg-envs fit-mtg`)")
+
+
+def check_trial_files(model, trial):
+    """--model and --trial (3 or 4 files) exist (one line otherwise)."""
+    if trial is not None and len(trial) not in (3, 4):
+        raise UserError(f"--trial takes 3 or 4 files (IK GRF LOADS_XML [ID]), got {len(trial)}")
+    for path in [model] + list(trial or []):
+        if path != "hat2d.xml" and not os.path.isfile(path):
+            raise UserError(f"{path}: no such file")
+
+
+def registry():
+    import gymnasium as gym  # mtg_envs/__init__ has registered the environments
+
+    return gym.registry
+
+
+def mtg_env_ids():
+    return sorted(k for k in registry() if k.startswith("mtg_envs/"))
+
+
+def check_policy_folder(path):
+    for f in ("config.toml", "model.zip"):
+        if not os.path.exists(os.path.join(path, f)):
+            raise UserError(f"{path}: no {f}: give a finished run folder "
+                            "(out/train/<config>/seed<k>) or a policy folder")

@@ -1,0 +1,19 @@
+"""``mtg-envs convergence``: timestep convergence and stability of the MTG environments
+(implicit and explicit MTG integration)."""
+
+from __future__ import annotations
+
+HELP = ('timestep convergence and stability of the MTG environments (implicit and '
+        'explicit MTG integration)')
+
+
+def add_arguments(p, parser_class) -> None:
+    p.add_argument("--out", default="out/convergence", help="output folder")
+    p.add_argument("--seed", type=int, default=0, help="seed of the reset and the actions")
+
+
+def run(args) -> int:
+    from ..jobs.convergence import run_convergence
+
+    run_convergence(args.out, seed=args.seed)
+    return 0

@@ -1,0 +1,45 @@
+"""``mtg-envs fit-mtg``: subject-specific MTG parameters from subject01's ID torques, cross-
+validated by MTG tracking beside Table 3 and TD."""
+
+from __future__ import annotations
+
+from ._common import UserError, check_trial_files
+
+HELP = ("subject-specific MTG parameters from subject01's ID torques, cross-validated"
+        ' by MTG tracking beside Table 3 and TD')
+
+
+def add_arguments(p, parser_class) -> None:
+    p.add_argument("--out", default="out/fit_mtg", help="output folder")
+    p.add_argument("--split", nargs="+", default=["outside-cycle", "left-leg", "cycle"],
+                   metavar="SPLIT", help="what to identify on: outside-cycle (frames "
+                   "outside the tracked cycle), left-leg (left leg; test the right), "
+                   "cycle (in-sample)")
+    p.add_argument("--a-max", type=float, default=0.9,
+                   help="activation at which the MTGs must produce the ID torques")
+    p.add_argument("--no-track", action="store_true",
+                   help="identify only (skip the tracking OCPs, about 2 minutes)")
+    p.add_argument("--trial", nargs="+", metavar="FILE", default=None,
+                   help="another trial: coordinates, GRF, ExternalLoads .xml and, if it "
+                        "has one, ID files (without: our inverse dynamics' torques)")
+    p.add_argument("--model", default="hat2d.xml",
+                   help="MJCF of the HAT model of that trial (convert-osim's output)")
+
+
+def run(args) -> int:
+    from ..jobs.fit_mtg import SPLITS, run_fit_mtg
+
+    bad = [s for s in args.split if s not in SPLITS]
+    if bad:
+        raise UserError(f"unknown --split {bad[0]!r}; choose from {', '.join(SPLITS)}")
+    if not 0 < args.a_max <= 1:
+        raise UserError(f"--a-max must be in (0, 1], got {args.a_max}")
+    check_trial_files(args.model, args.trial)
+    trial = None
+    if args.trial is not None:
+        from ..data import GaitTrial
+
+        trial = GaitTrial.from_files(*args.trial)
+    run_fit_mtg(args.out, splits=tuple(dict.fromkeys(args.split)), a_max=args.a_max,
+                track_window=not args.no_track, trial=trial, xml_file=args.model)
+    return 0

@@ -1,0 +1,47 @@
+"""``mtg-envs predict-gait``: predictive walking (half cycle, mirrored; smooth contact;
+effort cost) compared with subject01's cycle: results.json, prediction.sto,
+prediction.png."""
+
+from __future__ import annotations
+
+from ._common import UserError, check_fitted_table
+
+HELP = ('predictive walking (half cycle, mirrored; smooth contact; effort cost) '
+        "compared with subject01's cycle: results.json, prediction.sto, "
+        'prediction.png')
+
+
+def add_arguments(p, parser_class) -> None:
+    p.add_argument("--model", default="TD", help="TD, MTG (Table 3), MTG-fitted (needs "
+                   "--fitted-table)")
+    p.add_argument("--out", default="out/predict_gait", help="output folder")
+    p.add_argument("--fitted-table", default=None,
+                   help="MTG table for MTG-fitted (mtg-envs fit-mtg writes "
+                        "out/fit_mtg/tables/hat2d-outside-cycle.json)")
+    p.add_argument("--speed", type=float, default=None,
+                   help="average speed, m/s (None: subject01's, 1.12)")
+    p.add_argument("--duration", nargs=2, type=float, default=None, metavar=("MIN", "MAX"),
+                   help="bounds of the half cycle's duration, s (default 0.4 0.7)")
+    p.add_argument("--intervals", type=int, default=None,
+                   help="mesh intervals of the half cycle (default 50, as Moco's example)")
+
+
+def run(args) -> int:
+    from ..jobs.predict_gait import MODELS, run_predict_gait
+
+    if args.model not in MODELS:
+        raise UserError(f"unknown --model {args.model!r}; choose from {', '.join(MODELS)}")
+    check_fitted_table("--model", [args.model], args.fitted_table)
+    if args.duration is not None and not 0 < args.duration[0] < args.duration[1]:
+        raise UserError(f"--duration MIN MAX contradict each other: need 0 < MIN < MAX, "
+                        f"got {args.duration[0]:g} {args.duration[1]:g}")
+    if args.speed is not None and not 0 < args.speed <= 3.0:
+        raise UserError(f"--speed {args.speed:g} m/s is outside walking's (0, 3] m/s")
+    if args.intervals is not None and args.intervals < 10:
+        raise UserError(f"--intervals must be at least 10, got {args.intervals}")
+    from ..data import subject01_trial
+
+    subject01_trial()  # the data are there, before any solve
+    run_predict_gait(args.out, args.model, args.fitted_table, args.speed,
+                     tuple(args.duration) if args.duration else None, args.intervals)
+    return 0

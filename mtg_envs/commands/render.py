@@ -1,0 +1,36 @@
+"""``mtg-envs render``: GIF of a gait env's reference motion and of a policy's rollout."""
+
+from __future__ import annotations
+
+import os
+
+from ._common import UserError, check_policy_folder, registry, mtg_env_ids
+
+HELP = "GIF of a gait env's reference motion and of a policy's rollout"
+
+
+def add_arguments(p, parser_class) -> None:
+    p.add_argument("--env", default="mtg_envs/GaitTrackTorque-v1", help="environment id")
+    p.add_argument("--out", default="out/render", help="output folder")
+    p.add_argument("--policy", default="zero",
+                   help="'zero', 'random' or a run / policy folder of mtg-envs train (its "
+                        "environment replaces --env)")
+    p.add_argument("--steps", type=int, default=250, help="rollout length limit")
+
+
+def run(args) -> int:
+    from ..jobs.render import render_reference, render_rollout
+
+    if args.steps < 1:
+        raise UserError(f"--steps must be positive, got {args.steps}")
+    if args.policy not in ("zero", "random"):
+        check_policy_folder(args.policy)
+    elif args.env not in registry():
+        raise UserError(f"unknown --env {args.env!r}; registered: {mtg_env_ids()}")
+    roll = os.path.join(args.out, "rollout.gif")
+    res = render_rollout(roll, args.env, policy=args.policy, steps=args.steps)
+    print(f"wrote {roll} ({res['steps']} steps, return {res['return']:.3f})")
+    if "Gait" in res["env_id"]:
+        ref = os.path.join(args.out, "reference.gif")
+        print(f"wrote {ref} ({render_reference(ref, res['env_id'])} frames)")
+    return 0

@@ -64,6 +64,7 @@ import casadi as ca
 import mujoco
 import numpy as np
 
+from .checks import flag
 from .mtg import MTGOptions, MTGSet, activation_rate, per_unit_torque
 from .mtg.backend import backend_of
 
@@ -126,7 +127,7 @@ class MTGActuation:
                              "passive elements (no slack angle l0 for any MTG)")
         if backend not in ("auto", "native", "numpy"):
             raise ValueError(f"backend must be 'auto', 'native' or 'numpy', got {backend!r}")
-        self.implicit = bool(implicit)
+        self.implicit = flag("mtg_implicit", implicit)
         if self.implicit and int(model.opt.integrator) not in IMPLICIT_INTEGRATORS:
             name = mujoco.mjtIntegrator(int(model.opt.integrator)).name[6:]
             raise ValueError(
@@ -137,7 +138,7 @@ class MTGActuation:
         self.mtgs = mtgs
         self.options = options
         self.params = mtgs.arrays()
-        self.activation_dynamics = bool(activation_dynamics)
+        self.activation_dynamics = flag("activation_dynamics", activation_dynamics)
         self.dt = float(model.opt.timestep)
         # Damping is applied by MuJoCo (dof_damping), not in the per-MTG torques.
         self._torque_options = replace(options, damping=False)

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from numbers import Integral, Real
 
+import numpy as np
+
 
 def real(name: str, value, *, low: float | None = None, high: float | None = None,
          low_open: bool = False, high_open: bool = False) -> float:
@@ -30,6 +32,14 @@ def real(name: str, value, *, low: float | None = None, high: float | None = Non
         hi = "inf)" if high is None else f"{high:g}" + (")" if high_open else "]")
         raise ValueError(f"{name} must be in {lo}, {hi}, got {value:g}")
     return value
+
+
+def flag(name: str, value) -> bool:
+    """``value`` if it is a bool (Python's or numpy's): not a string, where ``"False"``
+    would be true, nor a number."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise TypeError(f"{name} must be True or False, got {value!r} ({type(value).__name__})")
 
 
 def positive_int(name: str, value, minimum: int = 1) -> int:

@@ -26,11 +26,11 @@ def main(argv=None) -> int:
     from .data import (ChecksumError, DataNotFoundError, ExternalLoadsError, FetchError,
                        StorageFormatError, TRCFormatError)
     from .models import OsimFormatError
-    from .rl.config import ConfigError
+    from .rl.config import ConfigError, RunError
 
     try:
         return _main(argv)
-    except (DataNotFoundError, ChecksumError, FetchError, ConfigError, UserError,
+    except (DataNotFoundError, ChecksumError, FetchError, ConfigError, RunError, UserError,
             OsimFormatError, StorageFormatError, TRCFormatError, ExternalLoadsError) as e:
         print(f"mtg-envs: {e}", file=sys.stderr)
         return 2
@@ -49,9 +49,9 @@ def _main(argv=None) -> int:
         command = importlib.import_module(f".commands.{name.replace('-', '_')}", __package__)
         p = sub.add_parser(name, help=command.HELP, description=command.HELP)
         command.add_arguments(p, parser_class)
-        p.set_defaults(run=command.run)
+        p.set_defaults(command_run=command.run)
     args = parser.parse_args(argv)
-    return args.run(args)
+    return args.command_run(args)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,8 @@
 """The command line's demonstration job and benchmark run and write what they say."""
 
 import json
+import os
+import re
 
 import pytest
 
@@ -140,7 +142,8 @@ def test_jobs_degrade_without_matplotlib(tmp_path, monkeypatch, capsys):
     (["render", "--policy", "/no/such/policy"], "no config.toml"),
     (["render", "--steps", "-1"], "--steps must be positive"),
     (["reproduce", "--fraction", "2"], "--fraction must be in"),
-    (["reproduce", "--intervals", "0"], "--intervals must be a positive integer"),
+    (["reproduce", "--intervals", "0"], "--intervals must be at least 20"),
+    (["reproduce", "--intervals", "1"], "--intervals must be at least 20"),
     (["bench", "--rounds", "0"], "--rounds must be a positive integer"),
     (["evaluate", "/no/such/run"], "no config.toml"),
     (["fit-mtg", "--split", "right-leg"], "unknown --split 'right-leg'"),
@@ -183,11 +186,53 @@ def test_help_imports_no_scientific_stack():
     import subprocess
     import sys
 
-    code = ("import sys\nfrom mtg_envs.cli import main\n"
-            "for verb in ('train', 'control-gait', 'fit-mtg', 'evaluate', 'gait-id'):\n"
+    code = ("import sys\nfrom mtg_envs.cli import COMMANDS, main\n"
+            "for verb in COMMANDS:\n"
             "    try:\n        main([verb, '--help'])\n    except SystemExit:\n        pass\n"
             "print(sorted(m for m in ('scipy', 'casadi', 'torch', 'stable_baselines3') "
             "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip().splitlines()[-1]
     assert out == "[]"
+
+
+def _damaged_copy(tmp_path, what):
+    """A copy of the committed pendulum policy with one thing wrong."""
+    import shutil
+
+    src = os.path.join(os.path.dirname(os.path.dirname(__file__)), "baselines", "policies",
+                       "pendulum-td-goal-ppo")
+    run = tmp_path / what
+    shutil.copytree(src, run)
+    if what == "truncated-model":
+        data = (run / "model.zip").read_bytes()
+        (run / "model.zip").write_bytes(data[:len(data) // 3])
+    elif what == "broken-run-json":
+        (run / "run.json").write_text("{")
+    elif what == "no-statistics":
+        (run / "vecnormalize.pkl").unlink()
+    elif what == "random-statistics":
+        (run / "vecnormalize.pkl").write_bytes(os.urandom(2000))
+    elif what == "other-env":  # the config edited to another env: actions would broadcast
+        cfg = (run / "config.toml").read_text()
+        (run / "config.toml").write_text(cfg.replace('mtg_envs/PendulumTorque-v1',
+                                                     'mtg_envs/PendulumMTG-v1'))
+    return str(run)
+
+
+@pytest.mark.parametrize("what, message", [
+    ("truncated-model", "could not be loaded as a PPO model"),
+    ("broken-run-json", "run.json is not valid JSON"),
+    ("no-statistics", "no vecnormalize.pkl, but the configuration normalises"),
+    ("random-statistics", "could not be loaded as VecNormalize statistics"),
+    ("other-env", r"action space \(2,\) of mtg_envs/PendulumMTG-v1"),
+])
+def test_a_damaged_run_folder_is_one_line_before_any_episode(tmp_path, capsys, what, message):
+    run = _damaged_copy(tmp_path, what)
+    for argv in (["evaluate", run, "--out", str(tmp_path / "ev")],
+                 ["render", "--policy", run, "--out", str(tmp_path / "r")],
+                 ["export-policy", run, str(tmp_path / "exported")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.startswith("mtg-envs: ") and len(err.strip().splitlines()) == 1, err
+        assert re.search(message, err), err

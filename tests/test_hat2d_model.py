@@ -118,3 +118,49 @@ def test_unsupported_joint_is_explained(subject01, tmp_path):
     broken.write_text(text[:1000])
     with pytest.raises(OsimFormatError, match="not valid XML"):
         convert(broken, tmp_path / "out")
+
+
+def _osim_variant(subject01, tmp_path, pattern, replacement):
+    import re
+
+    text = open(subject01["subject01.osim"]).read()
+    changed = re.sub(pattern, replacement, text, count=1, flags=re.S)
+    assert changed != text, pattern
+    path = tmp_path / "variant.osim"
+    path.write_text(changed)
+    return path
+
+
+_FEMUR_MASS = r'(<Body name="femur_r">.*?<mass>)[^<]*(</mass>)'
+_KNEE = r'(<CustomJoint name="knee_r">.*?)'
+
+
+@pytest.mark.parametrize("pattern, replacement, message", [
+    (_FEMUR_MASS, r"\g<1>abc\2", "femur_r'> <mass>: expected numbers, got 'abc'"),
+    (r'(<Body name="femur_r">.*?)<mass>[^<]*</mass>', r"\1", "femur_r'>: no <mass>"),
+    (_FEMUR_MASS, r"\g<1>inf\2", "expected finite numbers, got 'inf'"),
+    (_FEMUR_MASS, r"\g<1>1e300\2", r"1e\+300 kg is not a body's mass"),
+    (_FEMUR_MASS, r"\g<1>0\2", "0 kg is not a body's mass"),
+    (_FEMUR_MASS, r"\g<1>-3\2", "-3 kg is not a body's mass"),
+    (r'(<Coordinate name="knee_angle_r">.*?<range>)[^<]*(</range>)', r"\1nan nan\2",
+     "knee_r'>: expected finite numbers, got 'nan nan'"),
+    (r"(<gravity>)[^<]*(</gravity>)", r"\1nan nan nan\2", "<gravity>: expected finite"),
+    (r"(<gravity>)[^<]*(</gravity>)", r"\g<1>0 -981 0\2", r"\|g\| = 981 m/s\^2 is not"),
+    (_KNEE + r"<coordinates>knee_angle_r</coordinates>", r"\1<coordinates>nope</coordinates>",
+     r"names the coordinate\(s\) \['nope'\], which the joint does not declare"),
+    # a loop (used to end in a RecursionError or to drop the bodies, 33 kg of torso)
+    (r'(name="hip_r">.*?<socket_parent>)/bodyset/pelvis', r"\1/bodyset/tibia_r",
+     "the joints form a loop at body 'femur_r'"),
+    (r'(name="back">.*?<socket_parent>)/bodyset/pelvis', r"\1/bodyset/torso",
+     "the joints form a loop at body 'torso'"),
+])
+def test_a_malformed_osim_is_refused_before_converting(subject01, tmp_path, pattern,
+                                                        replacement, message):
+    """NaN, inf, absurd or missing values, and axes of unknown coordinates, used to convert
+    into NaN MJCF or to end in a Python traceback."""
+    path = _osim_variant(subject01, tmp_path, pattern, replacement)
+    with pytest.raises(OsimFormatError, match=message):
+        convert(path, tmp_path / "out")
+    from mtg_envs.cli import main
+
+    assert main(["convert-osim", str(path), "--out", str(tmp_path / "cli")]) == 2

@@ -79,6 +79,8 @@ def test_trc_metadata_with_empty_cells_is_read_by_position(tmp_path):
     (("\n2\t0.0167\t4\t\t6\n", "\n2\t0.0167\t4\tinf\t6\n"), "non-finite value 'inf' .marker 'M1' y"),
     (("\n2\t0.0167\t4\t\t6\n", "\n2\t0.0167\t4\t1_0\t6\n"), "non-numeric value '1_0'"),
     (("60\t60\t2\t1", "60\t60\ttwo\t1"), "line 3: NumFrames must be an integer, got 'two'"),
+    (("\n2\t0.0167\t4\t\t6\n", "\n2\t0.0167\t4\t1e300\t6\n"),
+     "line 8: marker 'M1' y = 1e.300 mm is not a plausible position"),
 ])
 def test_trc_bad_values_name_the_line(tmp_path, change, message):
     p = tmp_path / "m.trc"

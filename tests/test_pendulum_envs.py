@@ -257,3 +257,15 @@ def test_import_sets_no_gl_backend_and_bad_sizes_fail_at_make():
     for bad in (-1, 0, 2.5, True):
         with pytest.raises(ValueError, match="width must be a positive integer"):
             gym.make(TD, render_mode="rgb_array", width=bad)
+
+
+@pytest.mark.parametrize("env_id, kwargs", [
+    ("mtg_envs/PendulumMTG-v1", {"reserve": "False"}),  # a string is truthy: 3 actions
+    ("mtg_envs/PendulumMTG-v1", {"passive": "no"}),
+    ("mtg_envs/PendulumMTG-v1", {"activation_dynamics": 1}),
+    ("mtg_envs/PendulumMTG-v1", {"mtg_implicit": "True"}),
+])
+def test_switches_must_be_booleans(env_id, kwargs):
+    name = next(iter(kwargs))
+    with pytest.raises(TypeError, match=f"{name} must be True or False"):
+        gym.make(env_id, **kwargs)

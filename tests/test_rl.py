@@ -137,6 +137,11 @@ def test_resume_continues_a_run_to_its_budget(tmp_path):
     steps = [int(line.split(",")[0]) for line in open(os.path.join(run, "eval.csv"))
              .read().splitlines()[1:]]
     assert steps == sorted(steps) and steps[-1] >= 512
+    assert len(set(steps)) == len(steps)  # no point twice (the final one on a periodic one)
+    # the first segment's training log is kept; the resumed one has its own
+    first = open(os.path.join(run, "progress.csv")).read().splitlines()
+    later = open(os.path.join(run, f"progress_from_{resumed['at_steps']}.csv")).read()
+    assert len(first) > 1 and len(later.splitlines()) > 1
 
 
 @pytest.mark.parametrize("name", ["gait-td-assist-warm-ppo", "gait-mtg-ppo"])

@@ -60,6 +60,8 @@ HEADER = "x\nversion=1\nnRows=2\nnColumns=3\ninDegrees=no\nendheader\ntime\ta\tb
     (HEADER + "0\t1\t2\n0.1\t3\tinf\n", "line 9: non-finite value 'inf' in column 'b'"),
     (HEADER + "0\t1\t2\nnan\t3\t4\n", "line 9: non-finite value 'nan' in column 'time'"),
     (HEADER + "0\t1\t2\n0.1\t1_000\t4\n", "line 9: non-numeric value '1_000'"),
+    # Arabic-Indic digits: Python's float() reads them as 12.0
+    (HEADER + "0\t1\t2\n0.1\t\u0661\u0662\t4\n", "line 9: non-numeric value '\u0661\u0662'"),
     (HEADER + "0\t1\t2\n0.1\t1e999\t4\n", "value '1e999' overflows"),
     (HEADER, "no data rows"),
     (HEADER.replace("inDegrees=no", "inDegrees=maybe") + "0\t1\t2\n0.1\t3\t4\n", "inDegrees must be yes or no"),

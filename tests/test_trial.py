@@ -76,7 +76,7 @@ def test_bad_trial_inputs(subject01, tmp_path):
     kept = lines[:end + 2] + lines[end + 2:end + 2 + 300]
     text = "\n".join(kept).replace("nRows=1501", "nRows=300")
     short_grf.write_text(text + "\n")
-    with pytest.raises(ValueError, match="less than the coordinates"):
+    with pytest.raises(ValueError, match="not the coordinates.*would be extrapolated"):
         GaitTrial.from_files(subject01["subject01_walk_IK.mot"], short_grf,
                              subject01["subject01_walk_grf.xml"])
 
@@ -238,3 +238,45 @@ def test_a_trial_without_an_id_file_gets_our_inverse_dynamics_everywhere(subject
     assert res.summary()["torque_source"] == OWN_ID_SOURCE
     ref = CyclicReference(bare.gait_cycle("calcn_r"), model, 0.008)
     assert ref.tau is not None and ref.torque_source == OWN_ID_SOURCE
+
+
+def _endheader(lines):
+    return next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
+
+
+def _first_rows(n):
+    return lambda lines: lines[:_endheader(lines) + 2 + n]
+
+
+def _shift_time(dt):
+    def edit(lines):
+        k = _endheader(lines) + 2
+        rows = [line.split("\t") for line in lines[k:] if line.strip()]
+        return lines[:k] + ["\t".join([f"{float(r[0]) + dt:.8f}"] + r[1:]) for r in rows]
+    return edit
+
+
+@pytest.mark.parametrize("edit, message", [
+    (_first_rows(60), r"covers .* not the coordinates'.*extrapolated"),  # 1 s of 2.5 s
+    (_shift_time(100.0), r"covers 100.* not the coordinates'"),
+])
+def test_an_id_file_that_does_not_span_the_trial_is_refused(subject01, tmp_path, edit, message):
+    """np.interp would hold the ID's last torque as a constant (up to 172 N m off)."""
+    with pytest.raises(ValueError, match=message):
+        _copy_trial(subject01, tmp_path, edit_id=edit)
+
+
+def test_a_centre_of_pressure_kilometres_away_is_refused(subject01, tmp_path):
+    edit = lambda lines: _set_cell(lines, 10, 4, "5000")  # noqa: E731  (ground_force_px)
+    with pytest.raises(ValueError, match="ground_force_px.*5000 m.*centre of pressure"):
+        _copy_trial(subject01, tmp_path, edit_grf=edit)
+
+
+def test_two_forces_on_one_foot_are_refused(subject01, tmp_path):
+    """The second ExternalForce on calcn_r used to replace the first without a word."""
+    xml = open(subject01["subject01_walk_grf.xml"]).read().replace("calcn_l", "calcn_r")
+    path = tmp_path / "loads.xml"
+    path.write_text(xml)
+    with pytest.raises(ValueError, match="two forces are applied to 'calcn_r'"):
+        GaitTrial.from_files(subject01["subject01_walk_IK.mot"],
+                             subject01["subject01_walk_grf.mot"], str(path))

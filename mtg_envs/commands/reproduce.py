@@ -5,6 +5,9 @@ from __future__ import annotations
 
 from ._common import UserError
 
+#: The coarsest tracking mesh reproduce accepts (the default is 58 on the thesis' window).
+MIN_INTERVALS = 20
+
 HELP = ("the thesis' optimal control experiments: results.json, Tables 7-13 beside "
         "the thesis', figures, report")
 
@@ -28,8 +31,11 @@ def run(args) -> int:
 
     if not 0 < args.fraction <= 1:
         raise UserError(f"--fraction must be in (0, 1], got {args.fraction}")
-    if args.intervals is not None and args.intervals < 1:
-        raise UserError(f"--intervals must be a positive integer, got {args.intervals}")
+    if args.intervals is not None and args.intervals < MIN_INTERVALS:
+        # the errors are measured on the mesh's nodes: on a handful of them the tracking
+        # "meets" every target while saying nothing about the motion between them
+        raise UserError(f"--intervals must be at least {MIN_INTERVALS} (the RMSE is taken "
+                        f"on the mesh nodes), got {args.intervals}")
     run_reproduction(args.out, quick=args.quick, fraction=args.fraction,
                      scheme=args.scheme, intervals=args.intervals)
     return 0

@@ -5,15 +5,16 @@ Shared by the ``.sto``/``.mot`` and ``.trc`` readers:
 * :func:`read_lines` decodes UTF-8 (with or without a byte-order mark), and names the
   file and line where it is not text;
 * :func:`parse_number` accepts what C's ``strtod`` writes for a finite number
-  (``-1.5e-3``, ``2.``, ``.5``) and nothing else: not ``1_000`` (Python's ``float``
-  would take it), not ``nan`` or ``inf`` (not data: a gap or an overflow), not ``0x1p3``.
+  (``-1.5e-3``, ``2.``, ``.5``) in ASCII digits and nothing else: not ``1_000`` or
+  ``١٢`` (Python's ``float`` would take both), not ``nan`` or ``inf`` (not data: a gap or an overflow), not ``0x1p3``.
 """
 
 from __future__ import annotations
 
 import re
 
-_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
+# ASCII digits only: Python's \d and float() also take other scripts' digits ("١٢" is 12)
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
 _NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)\Z", re.I)
 
 

@@ -36,6 +36,10 @@ class MarkerTrajectories:
     positions: dict
 
 
+#: Marker positions beyond this distance (m) are taken for a unit or file error.
+MAX_POSITION_M = 1e3
+
+
 def read_trc(path) -> MarkerTrajectories:
     """Read a .trc file (PathFileType 4), converting its units to metres."""
     path = os.fspath(path)
@@ -75,7 +79,7 @@ def read_trc(path) -> MarkerTrajectories:
     if len(set(names)) != len(names):
         fail(4, "duplicate marker names")
     width = 2 + 3 * len(names)
-    rows = []
+    rows, row_lines = [], []
     for k in range(5, len(lines)):
         if not lines[k].strip():
             continue
@@ -97,6 +101,7 @@ def read_trc(path) -> MarkerTrajectories:
                     fail(k + 1, f"{describe_bad_number(cell)} ({what})")
             row.append(value)
         rows.append(row)
+        row_lines.append(k + 1)
     data = np.array(rows).reshape(len(rows), width)
     if len(rows) != counts["NumFrames"]:
         fail(3, f"NumFrames={meta['NumFrames']} but the file has {len(rows)} frames")
@@ -104,4 +109,11 @@ def read_trc(path) -> MarkerTrajectories:
         fail(6, "time must increase from frame to frame")
     scale = _UNITS[units]
     positions = {n: data[:, 2 + 3 * i:5 + 3 * i] * scale for i, n in enumerate(names)}
+    for n, xyz in positions.items():  # 1 km from the lab's origin: a unit or file error
+        bad = np.argwhere(np.abs(xyz) > MAX_POSITION_M)
+        if len(bad):
+            i, c = (int(v) for v in bad[0])
+            fail(row_lines[i], f"marker {n!r} {'xyz'[c]} = {data[i, 2 + 3 * names.index(n) + c]:g} "
+                        f"{units} is not a plausible position (beyond {MAX_POSITION_M:g} m); "
+                        "check the file's Units and contents")
     return MarkerTrajectories(path=path, time=data[:, 1], rate=rate, positions=positions)

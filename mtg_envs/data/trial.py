@@ -130,14 +130,23 @@ class GaitTrial:
         for k, label in enumerate(grf_table.labels):
             _check_used(grf_path, grf_table, k, grf_table.values[:, k], MAX_LOAD,
                         "N, m or N m", label in used)
-        if grf_table.time[0] > t[0] + 1e-9 or grf_table.time[-1] < t[-1] - 1e-9:
-            raise ValueError(f"{grf_path} covers {grf_table.time[0]}-{grf_table.time[-1]} s, "
-                             f"less than the coordinates' {t[0]}-{t[-1]} s")
+        _check_covers(grf_path, grf_table.time, t, "ground reaction forces")
         loads, events = {}, {}
         for f in spec.forces:
             if f.force_expressed_in != "ground" or f.point_expressed_in != "ground":
                 raise ValueError(f"{external_loads}: force {f.name!r} is not expressed in "
                                  "ground; only ground-expressed forces and points are read")
+            if f.body in loads:
+                raise ValueError(f"{external_loads}: two forces are applied to {f.body!r}; "
+                                 "one per foot is read (each foot's force, point and torque "
+                                 "columns under its own ExternalForce)")
+            for c in f.point_columns:
+                k = grf_table.labels.index(c)
+                problem = _implausible(grf_path, grf_table, k, grf_table.values[:, k],
+                                       MAX_POINT, "m")
+                if problem:
+                    raise ValueError(problem.replace("check the file's units",
+                                                     "a centre of pressure; check the units"))
 
             def cols(names_):
                 return np.column_stack([grf_table.column(c) for c in names_])
@@ -153,6 +162,7 @@ class GaitTrial:
         id_torques = None
         if inverse_dynamics is not None:
             idt = read_storage(inverse_dynamics)
+            _check_covers(inverse_dynamics, idt.time, t, "joint torques")
             wanted = {n + suffix for n in names for suffix in ("_moment", "_force", "")}
             for k, label in enumerate(idt.labels):
                 _check_used(inverse_dynamics, idt, k, idt.values[:, k], MAX_LOAD, "N m or N",
@@ -307,6 +317,19 @@ class GaitTrial:
 MAX_ANGLE = 4 * np.pi
 MAX_TRANSLATION = 1e3
 MAX_LOAD = 1e5
+#: A force's point of application (the centre of pressure) beyond 20 m of the lab's origin
+#: is a unit or file error (a force plate is a metre or two wide).
+MAX_POINT = 20.0
+
+
+def _check_covers(path, time, t, what):
+    """``time`` (a file's) spans the coordinates' ``t`` to within half a frame of them:
+    interpolation does not extrapolate (it would hold the last value as a constant)."""
+    slack = 0.5 * float(np.min(np.diff(t))) if len(t) > 1 else 0.0
+    if time[0] > t[0] + slack or time[-1] < t[-1] - slack:
+        raise ValueError(f"{path} covers {time[0]:g}-{time[-1]:g} s, not the coordinates' "
+                         f"{t[0]:g}-{t[-1]:g} s: its {what} would be extrapolated; give the "
+                         "file of the same trial (same time column)")
 
 
 #: Name endings of coordinates out of the sagittal plane (OpenSim's gait models).

@@ -51,7 +51,7 @@ import numpy as np
 from gymnasium import spaces, utils
 
 from ..assets_path import asset_path
-from ..checks import interval, positive_int, real
+from ..checks import flag, interval, positive_int, real
 from ..models.planar import JOINTS, PELVIS  # noqa: F401  (the HAT's coordinate names)
 from ..mtg import HAT2D, MTGOptions, MTGSet, load_table
 from .base import MTGMujocoEnv
@@ -124,7 +124,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
         if "episode_steps" in kwargs:
             raise TypeError("episode_steps was removed in the -v1 envs: Gymnasium's TimeLimit "
                             "owns the horizon; use gym.make(id, max_episode_steps=N)")
-        self._cyclic = bool(kwargs.pop("cyclic_reference", True))
+        self._cyclic = flag("cyclic_reference", kwargs.pop("cyclic_reference", True))
         contact = kwargs.pop("contact", DEFAULT_CONTACT)
         if contact not in ("smooth", "mujoco"):
             raise ValueError(f"contact must be 'smooth' (the contact law the optimal control "
@@ -147,7 +147,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
                           real(f"reward_weights[{k!r}] kernel", kernel, low=0, low_open=True))
         self.reward_weights = weights
         self._effort_weight = real("effort_weight", effort_weight, low=0)
-        self._assist = bool(assist)
+        self._assist = flag("assist", assist)
         self._assist_weight = real("assist_weight", assist_weight, low=0)
         try:
             steps = tuple(reference_steps)
@@ -431,7 +431,7 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
                                                  smooth_fv=smooth_fv))
         _GaitTrackEnv.__init__(self, n_act=2 * len(table.joints), mtg_kwargs=mtg_kwargs,
                                **settings, **kwargs)
-        self._damping = bool(damping)
+        self._damping = flag("damping", damping)
         self._set_action_space()
 
     def _set_action_space(self):

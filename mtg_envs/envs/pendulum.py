@@ -35,7 +35,7 @@ from gymnasium import spaces, utils
 from ..assets_path import asset_path
 from ..mtg import PENDULUM, MTGOptions, MTGSet
 from .base import MTGMujocoEnv
-from ..checks import interval, real
+from ..checks import flag, interval, real
 
 #: The four simulations of the thesis' Figure 13: (q_ini, q_fin) in degrees.
 PRESETS_DEG = {"I": (-70.0, -20.0), "II": (-20.0, -70.0), "III": (-70.0, 70.0),
@@ -297,7 +297,7 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
                                 smooth_fv, mtg_params, mtg_backend, mtg_implicit, **kwargs)
         from ..mtg import load_table
 
-        self._reserve = bool(reserve)
+        self._reserve = flag("reserve", reserve)
         mtg_kwargs = dict(mtgs=load_table(mtg_params),
                           mtg_options=MTGOptions(passive=passive, damping=damping,
                                                  smooth_fv=smooth_fv),

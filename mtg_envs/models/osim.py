@@ -22,13 +22,33 @@ class OsimFormatError(ValueError):
 
 
 def _floats(text, n=None, where=""):
+    """The finite numbers written in ``text`` (``n`` of them if given)."""
     try:
         vals = [float(x) for x in (text or "").split()]
     except ValueError:
         raise OsimFormatError(f"{where}: expected numbers, got {text!r}") from None
     if n is not None and len(vals) != n:
         raise OsimFormatError(f"{where}: expected {n} numbers, got {text!r}")
+    if not all(np.isfinite(vals)):
+        raise OsimFormatError(f"{where}: expected finite numbers, got {text!r}")
     return np.array(vals)
+
+
+#: A body heavier than this (kg) is taken for a unit or file error (a whole human is 40-150).
+MAX_BODY_MASS = 1e3
+
+
+def _mass(body_el, where):
+    """A body's mass: present, a finite number, > 0 and plausible (MuJoCo needs a moving
+    body's mass positive; OpenSim's example models have none lighter than 0.01 kg)."""
+    text = body_el.findtext("mass")
+    if text is None:
+        raise OsimFormatError(f"{where}: no <mass>")
+    (mass,) = _floats(text, 1, f"{where} <mass>")
+    if not 0 < mass <= MAX_BODY_MASS:
+        raise OsimFormatError(f"{where} <mass>: {mass:g} kg is not a body's mass (must be > 0 "
+                              f"and at most {MAX_BODY_MASS:g} kg; check the units)")
+    return float(mass)
 
 
 def rotation_xyz(angles) -> np.ndarray:
@@ -168,12 +188,15 @@ def read_osim(path) -> OsimModel:
     if model_el is None:
         raise OsimFormatError(f"{path}: no <Model> element")
     gravity = _floats(model_el.findtext("gravity") or "0 -9.80665 0", 3, f"{path} <gravity>")
+    if not 1.0 < float(np.linalg.norm(gravity)) < 30.0:
+        raise OsimFormatError(f"{path} <gravity>: |g| = {np.linalg.norm(gravity):g} m/s^2 is "
+                              "not a planet's gravity (OpenSim's default is 0 -9.80665 0)")
     model = OsimModel(path=path, name=model_el.get("name", ""), gravity=gravity)
     for b in model_el.iter("Body"):
         name = b.get("name")
         where = f"{path}: <Body name={name!r}>"
         model.bodies[name] = Body(
-            name=name, mass=float(b.findtext("mass")),
+            name=name, mass=_mass(b, where),
             com=_floats(b.findtext("mass_center"), 3, where),
             inertia=_floats(b.findtext("inertia"), 6, where))
     jointset = model_el.find("JointSet")
@@ -181,7 +204,33 @@ def read_osim(path) -> OsimModel:
         raise OsimFormatError(f"{path}: no <JointSet> (OpenSim 4 format expected)")
     for j in jointset.find("objects") if jointset.find("objects") is not None else jointset:
         model.joints.append(_joint(j, path))
+    _check_tree(model, path)
     return model
+
+
+def _check_tree(model: OsimModel, path) -> None:
+    """Every body hangs from ground by exactly one chain of joints: one joint per body as
+    its child, no loop. (A body outside the tree would be dropped with its mass.)"""
+    parent = {}
+    for j in model.joints:
+        body = j.child.body
+        if body in parent:
+            raise OsimFormatError(f"{path}: body {body!r} is the child of two joints "
+                                  f"({parent[body][1]!r} and {j.name!r}); a tree has one")
+        parent[body] = (j.parent.body, j.name)
+    for body in model.bodies:
+        seen = [body]
+        while seen[-1] != "ground":
+            if seen[-1] not in parent:
+                mass = model.bodies[body].mass
+                raise OsimFormatError(f"{path}: body {body!r} ({mass:.3g} kg) is not connected "
+                                      f"to ground: no joint has {seen[-1]!r} as its child")
+            up, joint = parent[seen[-1]]
+            if up in seen:
+                raise OsimFormatError(f"{path}: the joints form a loop at body {up!r} "
+                                      f"(joint {joint!r}: {' <- '.join(seen + [up])}); the "
+                                      "bodies must form a tree from ground")
+            seen.append(up)
 
 
 def _frame_body(socket):
@@ -225,5 +274,14 @@ def _joint(j, path) -> Joint:
                                       _floats(ta.findtext("axis"), 3, where),
                                       _function(fn_el, f"{where} {ta.get('name')}")))
         transform = tuple(axes)
+        declared = {c.name for c in coords}
+        named = {ta.coordinate for ta in transform if ta.coordinate}
+        if named - declared:
+            raise OsimFormatError(f"{where}: a TransformAxis names the coordinate(s) "
+                                  f"{sorted(named - declared)}, which the joint does not "
+                                  f"declare (its coordinates: {sorted(declared)})")
+        if declared - named:
+            raise OsimFormatError(f"{where}: the coordinate(s) {sorted(declared - named)} "
+                                  "drive no TransformAxis of the joint's SpatialTransform")
     return Joint(name=name, kind=j.tag, parent=frame("socket_parent_frame"),
                  child=frame("socket_child_frame"), coordinates=coords, transform=transform)

@@ -33,6 +33,12 @@ class MTGOptions:
     damping: bool = False
     smooth_fv: bool = False
 
+    def __post_init__(self):
+        from ..checks import flag
+
+        for name in ("passive", "damping", "smooth_fv"):
+            flag(name, getattr(self, name))  # "False" as a string would switch it on
+
 
 def per_unit_torque(theta, theta_dot, a, P: MTGArrays, options: MTGOptions = MTGOptions()):
     """Each MTG's torque divided by its ``tau0`` (eq. 6's bracket), dimensionless, >= 0.

@@ -50,6 +50,11 @@ else:  # pragma: no cover
 CONFIG_DIR = os.path.join(os.path.dirname(__file__), "configs")
 
 
+class RunError(RuntimeError):
+    """A run folder is not in the state asked for (resume without a checkpoint, a damaged
+    or mismatched model, missing normalisation statistics); the message says which."""
+
+
 class ConfigError(ValueError):
     """A configuration file is missing, malformed or inconsistent (the message says how)."""
 

@@ -4,7 +4,8 @@ A run lives in one folder (``out/train/<config>/seed<k>`` by default)::
 
     config.toml          the configuration trained, resolved (the run is self-describing)
     run.json             seed, steps done, wall time, versions, status
-    progress.csv         stable-baselines3's training log
+    progress.csv         stable-baselines3's training log (progress_from_<steps>.csv: each
+                         resumed segment's, so that nothing before an interrupt is lost)
     events.out.tfevents.*  the same for TensorBoard (``tensorboard --logdir out/train``)
     eval.csv             periodic deterministic evaluations: the learning curve
     checkpoints/         model_<steps>.zip, vecnormalize_<steps>.pkl, latest.json
@@ -26,16 +27,12 @@ import time
 
 import numpy as np
 
-from .config import TrainConfig, load_config, to_toml
+from .config import RunError, TrainConfig, load_config, to_toml  # noqa: F401  (RunError)
 
 EVAL_SEED = 10_000  # the learning curve's episodes (eval.csv): never the training envs' seeds
 #: The reported evaluation's first seed (``mtg-envs evaluate``): apart from the training
 #: envs' and from eval.csv's, on which steps-to-criterion and any selection are decided.
 REPORT_SEED = 20_000
-
-
-class RunError(RuntimeError):
-    """A run folder is not in the state asked for (e.g. resume without a checkpoint)."""
 
 
 def _versions() -> dict:
@@ -73,6 +70,7 @@ def _callbacks(config, run_dir, feedforward, eval_every, start_wall, start_steps
             self.next_ckpt = self._next(start_steps, config.checkpoint_freq)
             self.next_line = self._next(start_steps, max(config.total_timesteps // 50, 1))
             self.t0 = time.perf_counter()
+            self.last_evaluated = None
 
         @staticmethod
         def _next(done, every):
@@ -103,6 +101,9 @@ def _callbacks(config, run_dir, feedforward, eval_every, start_wall, start_steps
             return self.model.seed
 
         def evaluate(self, n):
+            if n == self.last_evaluated:  # the final point when a periodic one was there
+                return
+            self.last_evaluated = n
             venv = self.model.get_env()
             normalizer = venv if hasattr(venv, "normalize_obs") else None
             records = run_episodes(Policy(self.model, normalizer), eval_env,
@@ -220,9 +221,14 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
         model = algo(config.policy, venv, seed=seed, device="cpu", verbose=0,
                      policy_kwargs=policy_kwargs(config.policy_kwargs),
                      **algo_kwargs(config.algo_kwargs))
-    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.logger import (CSVOutputFormat, Logger,
+                                                 TensorBoardOutputFormat)
 
-    model.set_logger(configure(run_dir, ["csv", "tensorboard"]))
+    # SB3's CSV log is opened for writing: a resumed segment gets a file of its own
+    # (progress_from_<steps>.csv) instead of overwriting the rows before the interrupt
+    csv_name = f"progress_from_{start_steps}.csv" if resume else "progress.csv"
+    model.set_logger(Logger(run_dir, [CSVOutputFormat(os.path.join(run_dir, csv_name)),
+                                      TensorBoardOutputFormat(run_dir)]))
     info = {"config": config.name, "env_id": config.env_id, "algo": config.algo,
             "seed": seed, "total_timesteps": config.total_timesteps, "n_envs": config.n_envs,
             "threads": int(threads), "versions": _versions(), "status": "running",
@@ -294,23 +300,51 @@ def load_run(run_dir: str):
         raise RunError(f"{run_dir}: no config.toml (not a run or policy folder)")
     info = {}
     if os.path.exists(os.path.join(run_dir, "run.json")):
-        with open(os.path.join(run_dir, "run.json")) as f:
-            info = json.load(f)
+        try:
+            with open(os.path.join(run_dir, "run.json")) as f:
+                info = json.load(f)
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise RunError(f"{run_dir}/run.json is not valid JSON ({e}); restore it from the "
+                           "run or its policy export") from None
+        if not isinstance(info, dict):
+            raise RunError(f"{run_dir}/run.json must hold a JSON object")
     config = load_config(cfg_path)
     config = config.replace(name=info.get("config", os.path.basename(os.path.abspath(run_dir))))
     model_path = os.path.join(run_dir, "model.zip")
     if not os.path.exists(model_path):
         raise RunError(f"{run_dir}: no model.zip (the run has not finished; its "
                        "checkpoints can be resumed with --resume)")
-    model = algorithm_class(config.algo).load(model_path, device="cpu")
+    try:
+        model = algorithm_class(config.algo).load(model_path, device="cpu")
+    except Exception as e:  # a truncated or foreign file: SB3 raises ValueError, zip errors
+        raise RunError(f"{model_path} could not be loaded as a {config.algo} model ({e}); "
+                       "the file is damaged or not the run's") from None
+    env = DummyVecEnv([lambda: make_single_env(config, evaluation=True,
+                                               feedforward=_zero_feedforward(config))])
+    for what, model_space, env_space in (
+            ("observation", model.observation_space, env.observation_space),
+            ("action", model.action_space, env.action_space)):
+        if model_space.shape != env_space.shape:
+            raise RunError(f"{run_dir}: the model's {what} space {model_space.shape} is not "
+                           f"the {what} space {env_space.shape} of {config.env_id} with the "
+                           "config's env_kwargs: config.toml is not the one it was trained with")
     normalizer = None
     stats = os.path.join(run_dir, "vecnormalize.pkl")
     if os.path.exists(stats):
-        dummy = DummyVecEnv([lambda: make_single_env(config, evaluation=True,
-                                                     feedforward=_zero_feedforward(config))])
-        normalizer = VecNormalize.load(stats, dummy)
+        try:
+            normalizer = VecNormalize.load(stats, env)
+        except Exception as e:  # a damaged or foreign pickle
+            raise RunError(f"{stats} could not be loaded as VecNormalize statistics ({e})") \
+                from None
+        if normalizer.obs_rms.mean.shape != env.observation_space.shape:
+            raise RunError(f"{stats}: statistics of shape {normalizer.obs_rms.mean.shape}, "
+                           f"not the env's observations {env.observation_space.shape}")
         normalizer.training = False
         normalizer.norm_reward = False
+    elif config.normalize_obs:
+        raise RunError(f"{run_dir}: no vecnormalize.pkl, but the configuration normalises "
+                       "observations (normalize_obs = true): without the statistics the "
+                       "policy would act on unnormalised inputs; copy the run's file back")
     return config, model, normalizer, info
 
 

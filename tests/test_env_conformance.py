@@ -210,3 +210,22 @@ def test_every_env_refuses_to_step_before_reset_and_after_termination(env_id, re
     np.testing.assert_array_equal(env.data.qpos, qpos)
     env.reset(seed=1)
     env.step(zero)  # a new episode steps again
+
+
+def test_divergence_ends_the_episode_the_same_way_in_every_env(variant):
+    """A NaN state: MuJoCo resets the data to the reference pose with only a warning, so
+    the episode went on from there (the pendulum raised only if NaN survived the step).
+    Every env now terminates: reward 0, the last finite observation, the reason in info."""
+    env_id, kwargs = variant
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    obs, *_ = env.step(env.action_space.low)
+    env.unwrapped.data.qvel[0] = np.nan
+    out, reward, terminated, truncated, info = env.step(env.action_space.low)
+    assert terminated and not truncated and reward == 0.0
+    assert info["termination"] == "non-finite state"
+    np.testing.assert_array_equal(out, obs)
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(env.action_space.low)
+    out, _ = env.reset(seed=1)
+    assert np.isfinite(out).all()

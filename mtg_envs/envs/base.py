@@ -10,6 +10,10 @@
   MuJoCo's own contact off for them; ``"mujoco"`` leaves MuJoCo's soft contact;
 * MTG activations, either equal to the action (``activation_dynamics=False``) or
   driven by it through first-order dynamics integrated at the physics step;
+* divergence (a non-finite state after a step, which the implicit integration of the
+  MTGs and the contact makes rare) is handled one way in every env: the episode
+  terminates, reward 0, the last finite observation, ``info["termination"] =
+  "non-finite state"``;
 * action validation: a wrong shape or a non-finite value raises ``ValueError``;
   finite values outside the action space are clipped to it (documented behaviour);
 * episode order: ``step`` before the first ``reset``, or after a step that ended the
@@ -40,6 +44,11 @@ def _headless_gl(render_mode) -> None:
     if (render_mode in ("rgb_array", "depth_array", "rgbd_tuple")
             and "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY")):
         os.environ["MUJOCO_GL"] = "egl"
+
+
+#: MuJoCo's warnings of a diverged state (it then resets the data to the reference pose).
+_INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                         mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 class MTGMujocoEnv(MujocoEnv):
@@ -87,6 +96,7 @@ class MTGMujocoEnv(MujocoEnv):
         self.contact = self._bind_contact(contact, mtg_backend)
         self.metadata = {**self.metadata, "render_fps": int(np.round(1.0 / self.dt))}
         self._episode_state = "not reset"  # then "running" or "terminated"
+        self._unstable = False
 
     def _bind_contact(self, contact, mtg_backend):
         if contact is None or contact == "mujoco":
@@ -104,9 +114,29 @@ class MTGMujocoEnv(MujocoEnv):
         return act
 
     def reset(self, *, seed=None, options=None):
-        out = super().reset(seed=seed, options=options)
+        self._unstable = False
+        obs, info = super().reset(seed=seed, options=options)
         self._episode_state = "running"
-        return out
+        self._last_obs = obs
+        return obs, info
+
+    # --- divergence: one way in every env ------------------------------------------------
+    def _state_is_finite(self) -> bool:
+        """False if the last step diverged (MuJoCo's own reset after a NaN included)."""
+        return not self._unstable and bool(np.isfinite(self.data.qpos).all()
+                                           and np.isfinite(self.data.qvel).all())
+
+    def _diverged(self, info: dict):
+        """The step's return when the state became non-finite: terminated, reward 0 (no
+        cost of a NaN state can be computed), the last finite observation (a NaN one would
+        poison an agent's normalisation), ``info["termination"] = "non-finite state"``."""
+        self._record_end(True)
+        return self._last_obs.copy(), 0.0, True, False, {**info, "termination": "non-finite state"}
+
+    def _observe(self):
+        """The observation after a step (kept for :meth:`_diverged`)."""
+        self._last_obs = self._get_obs()
+        return self._last_obs
 
     def _check_can_step(self) -> None:
         """Raise ``RuntimeError`` unless an episode is running."""
@@ -157,13 +187,23 @@ class MTGMujocoEnv(MujocoEnv):
         tau_mtg = None
         if actuation is not None:
             actuation.set_excitation(excitation)
+        unstable = self._instability_count()
         for _ in range(self.frame_skip):
             if actuation is not None:
                 tau_mtg = actuation.apply()
             if contact is not None:
                 contact.apply()
             mujoco.mj_step(model, data)
+            if self._instability_count() != unstable:
+                # MuJoCo found a NaN/huge qpos, qvel or qacc and reset the state to the
+                # model's reference pose, silently but for a warning: the step diverged
+                self._unstable = True
+                break
             self._after_substep(tau_mtg)
+
+    def _instability_count(self) -> int:
+        w = self.data.warning
+        return int(sum(w[k].number for k in _INSTABILITY_WARNINGS))
 
     def _after_substep(self, tau_mtg) -> None:
         """Hook run after each physics step (e.g. to integrate running costs)."""

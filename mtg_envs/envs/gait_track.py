@@ -309,6 +309,9 @@ class _GaitTrackEnv(MTGMujocoEnv):
         action = self._validate_action(action)
         effort, residual = self._apply(action)
         self._step_index += 1
+        if not self._state_is_finite():  # the statistics so far, without the NaN step
+            return self._diverged({"phase": self.ref.phase(self._step_index),
+                                   **self.episode_statistics()})
         d = self.data
         i, cycles = self.ref.index(self._step_index)
         dq = d.qpos - self.ref.q[i]
@@ -335,10 +338,8 @@ class _GaitTrackEnv(MTGMujocoEnv):
         if self.ref.tau is not None:
             tau = self._joint_torque()
             self._sq_tau += (tau - self.ref.tau[i][self._joint_dofs]) ** 2
-        finite = math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum()))  # NaN/inf propagate
         height = float(d.qpos[self._pelvis_qpos[1]])
-        reason = ("non-finite state" if not finite else
-                  "pelvis height" if not self._height_range[0] <= height <= self._height_range[1]
+        reason = ("pelvis height" if not self._height_range[0] <= height <= self._height_range[1]
                   else "pelvis tilt" if abs(dp[2]) > self._max_tilt
                   else "pelvis position" if abs(dp[0]) > self._max_tx
                   else "pose" if math.sqrt(e_pose / len(JOINTS)) > self._max_pose else None)
@@ -352,7 +353,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
         self._record_end(terminated or truncated)
         if self.render_mode == "human":
             self.render()
-        return self._get_obs(), reward, terminated, truncated, info
+        return self._observe(), reward, terminated, truncated, info
 
     def _residual_ctrl(self, action_tail):
         if not self._assist:

@@ -198,8 +198,8 @@ class _PendulumEnv(MTGMujocoEnv):
         self._steps_left -= 1
         terminated = self._steps_left == 0
         q, qdot = float(self.data.qpos[0]), float(self.data.qvel[0])
-        if not (math.isfinite(q) and math.isfinite(qdot)):
-            raise RuntimeError(f"the simulation diverged (q={q}, qdot={qdot})")
+        if not self._state_is_finite():
+            return self._diverged({})
         self._record_end(terminated)
         goal = 0.0
         if terminated:
@@ -211,7 +211,7 @@ class _PendulumEnv(MTGMujocoEnv):
                 "reward_goal": goal, "reward_running": -running, **torque_info}
         if self.render_mode == "human":
             self.render()
-        return self._get_obs(), -running + goal, terminated, False, info
+        return self._observe(), -running + goal, terminated, False, info
 
 
 class PendulumTorqueEnv(_PendulumEnv, utils.EzPickle):

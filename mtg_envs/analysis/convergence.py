@@ -238,13 +238,15 @@ def linearisation_residual(env_id="mtg_envs/GaitTrackMTG-v1", steps=125, seed=0,
     it by. Both are O(h) integration errors; at the state a step starts from the
     simulator's torque equals the model's exactly. Returns RMS and max per joint, N m.
     """
+    from ..envs import env_kinds
     from ..mtg import joint_torques
 
-    kwargs = {**GAIT_NO_TERMINATION, **(env_kwargs or {})} if "Gait" in env_id else \
+    gait = env_kinds(env_id)[0] == "gait"
+    kwargs = {**GAIT_NO_TERMINATION, **(env_kwargs or {})} if gait else \
         dict(env_kwargs or {})
     env = gym.make(env_id, **kwargs).unwrapped
     try:
-        env.reset(seed=seed, options={"phase": phase} if "Gait" in env_id else None)
+        env.reset(seed=seed, options={"phase": phase} if gait else None)
         rng = np.random.default_rng(seed)
         act = env.actuation
         if act is None or not act.implicit:

@@ -30,7 +30,9 @@ def run(args) -> int:
     roll = os.path.join(args.out, "rollout.gif")
     res = render_rollout(roll, args.env, policy=args.policy, steps=args.steps)
     print(f"wrote {roll} ({res['steps']} steps, return {res['return']:.3f})")
-    if "Gait" in res["env_id"]:
+    from ..envs import env_kinds
+
+    if env_kinds(res["env_id"])[0] == "gait":
         ref = os.path.join(args.out, "reference.gif")
         print(f"wrote {ref} ({render_reference(ref, res['env_id'])} frames)")
     return 0

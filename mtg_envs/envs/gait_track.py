@@ -116,6 +116,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"]}
+    task_family = "gait"
 
     def __init__(self, *, n_act, mtg_kwargs, xml_file, frame_skip, trial, cycle_body,
                  reward_weights, effort_weight, assist, assist_weight, reference_steps,
@@ -369,6 +370,8 @@ def _settings(names: dict) -> dict:
 class GaitTrackTorqueEnv(_GaitTrackEnv, utils.EzPickle):
     """Torque-driven tracking: 7 normalised joint torques (+3 pelvis residuals with assist)."""
 
+    model_kind = "TD"
+
     def __init__(self, *, xml_file="hat2d.xml", frame_skip=4, trial=None, cycle_body="calcn_r",
                  reward_weights=None, effort_weight=0.05, assist=False, assist_weight=0.1,
                  reference_steps=(1, 5, 10), pelvis_height_range=(0.75, 1.25),
@@ -413,6 +416,8 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
     ``"native"``, ``"numpy"``), ``mtg_implicit`` (default True: the MTGs' velocity
     dependence integrated implicitly, :mod:`mtg_envs.actuation`).
     """
+
+    model_kind = "MTG"
 
     def __init__(self, *, xml_file="hat2d_mtg.xml", frame_skip=4, trial=None,
                  cycle_body="calcn_r", reward_weights=None, effort_weight=0.05, assist=False,

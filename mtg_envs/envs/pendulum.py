@@ -76,6 +76,7 @@ class _PendulumEnv(MTGMujocoEnv):
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"]}
+    task_family = "pendulum"
 
     def __init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon, goal_weight,
                  goal_velocity_weight, reset_noise_scale, task_range, n_extra_obs, mtg_kwargs,
@@ -223,6 +224,8 @@ class PendulumTorqueEnv(_PendulumEnv, utils.EzPickle):
     See :class:`_PendulumEnv` for the keyword arguments.
     """
 
+    model_kind = "TD"
+
     _cost_names = ("torque", "qacc")
 
     def __init__(self, xml_file="pendulum.xml", frame_skip=5, preset="I", q_ini=None,
@@ -282,6 +285,8 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
     ``reward_running`` and the step means (N m) of ``tau`` (net), ``tau_flexor``,
     ``tau_extensor`` and ``tau_reserve``.
     """
+
+    model_kind = "MTG"
 
     _cost_names = ("torque", "activation", "reserve")
 

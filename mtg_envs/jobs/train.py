@@ -70,6 +70,19 @@ subject01 walking (opensim-org/opensim-models, CC BY 3.0; credit: Ajay Seth, Del
 1990, Anderson & Pandy 1999, 2001, Yamaguchi & Zajac 1989, the OpenSim project). The
 weights are not a time series of the data; no data are here."""
 
+RUN_DATA_CREDIT = """ Its reference motion is OpenSim's Hamner 2010 example of subject02
+running (opensim-org/opensim-models, Pipelines/Hamner, CC BY 3.0; credit: Hamner, Seth &
+Delp 2010, J Biomech 43:2709; Delp et al. 1990; Holzbaur et al. 2005; the OpenSim
+project). The weights are not a time series of the data; no data are here."""
+
+
+def _data_credit(env_id: str) -> str:
+    from ..envs import env_kinds
+
+    if env_kinds(env_id)[0] != "gait":
+        return ""
+    return RUN_DATA_CREDIT if "GaitRun" in env_id else GAIT_DATA_CREDIT
+
 
 def export_policy(run_dir, dest):
     """Copy a finished run's policy into ``dest`` (small enough to commit): the model
@@ -94,7 +107,7 @@ def export_policy(run_dir, dest):
         f.write(CREDIT.format(config=config.name, seed=info.get("seed"),
                               steps=info.get("timesteps"), env_id=config.env_id,
                               minutes=(info.get("wall_s") or 0) / 60,
-                              data=GAIT_DATA_CREDIT if "Gait" in config.env_id else ""))
+                              data=_data_credit(config.env_id)))
         for r in info.get("resumed", []):
             if r["total_timesteps"] > config.total_timesteps:
                 f.write(f"Trained to its configuration's {config.total_timesteps} steps, then "

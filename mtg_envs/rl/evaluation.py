@@ -69,7 +69,7 @@ def mean_assist(stats: list) -> dict:
 
 
 def _is_gait(env) -> bool:
-    return hasattr(env.unwrapped, "steps_per_cycle")
+    return env.unwrapped.task_family == "gait"
 
 
 def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_list=None,
@@ -89,7 +89,8 @@ def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_lis
     for k in range(episodes):
         options = options_list[k % len(options_list)] if options_list else None
         obs, info = env.reset(seed=seed + k, options=options)
-        rec = {"seed": seed + k, "options": options, "return": 0.0, "length": 0,
+        rec = {"family": base.task_family, "seed": seed + k, "options": options,
+               "return": 0.0, "length": 0,
                "terminated": False, "truncated": False}
         traj = {"t": [], "q": [], "qdot": [], "action": [], "qpos": [], "qpos_ref": [],
                 "ref_index": []}
@@ -160,12 +161,13 @@ def summarise(records: list[dict]) -> dict:
     out = {"episodes": len(records),
            "return": _mean_std([r["return"] for r in records]),
            "length": _mean_std([r["length"] for r in records])}
-    if records and "cost" in records[0]:
+    family = records[0]["family"] if records else None
+    if family == "pendulum":
         out["cost"] = _mean_std([r["cost"] for r in records])
         out["abs_final_angle_error_deg"] = _mean_std(
             [abs(r["final_angle_error_deg"]) for r in records])
         out["abs_final_velocity"] = _mean_std([abs(r["final_velocity"]) for r in records])
-    if records and "full" in records[0]:
+    if family == "gait":
         out["full_fraction"] = float(np.mean([r["full"] for r in records]))
         out["cycles"] = _mean_std([r["cycles"] for r in records])
         ended = [str(r.get("termination")) for r in records if r.get("termination")]

@@ -1,0 +1,149 @@
+"""Figures of an evaluation: the agent's trajectories beside the OCP's solution of the same
+task, and learning curves (``eval.csv``) of runs on the same axes (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+
+import numpy as np
+
+from ..envs import env_kinds
+from .ocp_reference import gait_ocp
+
+def write_figures(folder, items):
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("  (figures skipped: matplotlib is not installed; pip install matplotlib)")
+        return
+    result, records, config, run_dir = items[0]
+    if result["family"] == "pendulum":
+        _pendulum_figure(plt, folder, records, config)
+    else:
+        _gait_figure(plt, folder, records, config, result)
+    plot_learning_curves([d for _, _, _, d in items], os.path.join(folder, "learning_curves.png"),
+                         labels=[f"seed {r['seed']}" for r, _, _, _ in items])
+
+
+def _pendulum_figure(plt, folder, records, config):
+    n = len(records)
+    fig, axes = plt.subplots(2, n, figsize=(max(4 * n, 6.5), 6), squeeze=False)
+    for k, r in enumerate(records):
+        tr, sol = r["trajectory"], r["ocp"]
+        ax = axes[0, k]
+        ax.plot(np.r_[0, tr["t"]], np.degrees(np.r_[r["task"]["q_ini"], tr["q"]]), label="agent")
+        ax.plot(sol.t, np.degrees(sol.x[:, 0]), "--", label="OCP (fixed final time)")
+        ax.set_title(f"{math.degrees(r['task']['q_ini']):.0f} -> "
+                     f"{math.degrees(r['task']['q_fin']):.0f} deg: cost {r['cost']:.3f} / "
+                     f"{sol.cost:.3f}", fontsize=9)
+        ax.set_ylabel("q [deg]")
+        ax.legend(fontsize=8)
+        ax = axes[1, k]
+        a = np.asarray(tr["action"])
+        if env_kinds(config.env_id)[1] == "MTG":
+            ax.step(tr["t"], a[:, 1], where="pre", label="agent a_F")
+            ax.step(tr["t"], a[:, 2], where="pre", label="agent a_E")
+            ax.plot(sol.t, sol.u[:, 2], "--", label="OCP a_F")
+            ax.plot(sol.t, sol.u[:, 3], "--", label="OCP a_E")
+            ax.set_ylabel("activation")
+        else:
+            ax.step(tr["t"], a[:, 0], where="pre", label="agent M_z")
+            ax.plot(sol.t, sol.u[:, 1], "--", label="OCP M_z")
+            ax.set_ylabel("torque [N m]")
+        ax.set_xlabel("t [s]")
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{config.name}: agent (deterministic) and the OCP's optimum of the same task",
+                 fontsize=10 if n == 1 else 12)
+    fig.tight_layout()
+    fig.savefig(os.path.join(folder, "trajectories.png"), dpi=90)
+    plt.close(fig)
+
+
+def _gait_figure(plt, folder, records, config, result):
+    from .envs import make_base_env
+
+    best = max(records, key=lambda r: r["length"])
+    tr = best["trajectory"]
+    env = make_base_env(config, evaluation=True)  # the run's own model and MTG table
+    base = env.unwrapped
+    names = [base.model.joint(j).name for j in range(base.model.njnt)]
+    joints = [j for j in names if j not in ("pelvis_tx", "pelvis_ty")]
+    ocp = gait_ocp(env, base.model_kind)
+    env.close()
+    fig, axes = plt.subplots(len(joints) // 2 + len(joints) % 2, 2, figsize=(11, 10),
+                             squeeze=False)
+    t = tr["t"]
+    in_cycle = tr["ref_index"] * base.dt  # time into the reference cycle at each step
+    for k, j in enumerate(joints):
+        ax = axes.flat[k]
+        c = names.index(j)
+        ax.plot(t, np.degrees(tr["qpos"][:, c]), label="agent")
+        ax.plot(t, np.degrees(tr["qpos_ref"][:, c]), "k:", label="reference")
+        ax.plot(t, np.degrees(np.interp(in_cycle, ocp.time, ocp.q[:, c])), "--",
+                color="tab:orange", lw=0.8, label=f"OCP ({ocp.model})")
+        ax.set_xlim(t[0], max(t[-1], t[0] + 1e-3))
+        ax.set_title(j, fontsize=9)
+        ax.set_ylabel("deg")
+    axes.flat[0].legend(fontsize=8)
+    for ax in axes.flat[len(joints):]:
+        ax.axis("off")
+    fig.suptitle(f"{config.name}: longest evaluation episode ({best['length']} steps) beside "
+                 "the reference and the OCP's tracking solution")
+    fig.tight_layout()
+    fig.savefig(os.path.join(folder, "rollout.png"), dpi=90)
+    plt.close(fig)
+
+
+def plot_learning_curves(run_dirs, path, labels=None, metrics=None):
+    """Learning curves (eval.csv) of runs on the same axes; returns the path or None."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    labels = labels or [os.path.basename(d) for d in run_dirs]
+    curves, kept = [], []  # runs without an eval.csv (or an empty one) are left out
+    for d, lab in zip(run_dirs, labels):
+        f = os.path.join(d, "eval.csv")
+        if not os.path.exists(f):
+            continue
+        with open(f) as fh:
+            rows = list(csv.DictReader(fh))
+        if rows:
+            curves.append({k: np.array([float(r[k]) for r in rows]) for k in rows[0]})
+            kept.append(lab)
+    labels = kept
+    if not curves:
+        return None
+    if metrics is None:
+        metrics = [m for m in ("return", "cost", "full_fraction",
+                               "mean_joint_tracking_rmse_deg", "length") if m in curves[0]]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.4), squeeze=False)
+    # one colour per configuration (the label before " seed"), one line per run
+    configs = list(dict.fromkeys(lab.split(" seed")[0] for lab in labels))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, m in zip(axes[0], metrics):
+        shown = set()
+        for c, lab in zip(curves, labels):
+            if m in c:
+                cfg = lab.split(" seed")[0]
+                colour = colours[configs.index(cfg) % len(colours)]
+                ax.plot(c["timesteps"], c[m], marker=".", color=colour, lw=1,
+                        label=(cfg if len(configs) > 1 else lab) if cfg not in shown
+                        or len(configs) == 1 else None)
+                shown.add(cfg)
+        ax.set_xlabel("env steps")
+        ax.set_title(m, fontsize=9)
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

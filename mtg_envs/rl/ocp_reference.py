@@ -1,0 +1,46 @@
+"""The optimal control solution of the task an agent is evaluated on, solved once.
+
+:func:`pendulum_ocp`: the episode's task (start, goal, the env's horizon as fixed final
+time) by :func:`mtg_envs.ocp.predict`; :func:`gait_ocp`: the env's reference cycle by
+:func:`mtg_envs.rl.feedforward.tracking_ocp` (the env's own model, MTG table and ground).
+Solutions are cached per process by what defines the problem.
+"""
+
+from __future__ import annotations
+
+from ..envs import env_kinds
+from .feedforward import ocp_grf, ocp_mtg_table, tracking_ocp
+
+_OCP_CACHE: dict = {}
+
+
+def pendulum_ocp(kind, task):
+    from ..ocp import predict
+
+    key = (kind, round(task["q_ini"], 9), round(task["q_fin"], 9), round(task["horizon"], 9))
+    if key not in _OCP_CACHE:
+        _OCP_CACHE[key] = predict(kind, q_ini=task["q_ini"], q_fin=task["q_fin"],
+                                  final_time=task["horizon"], intervals=100)
+    return _OCP_CACHE[key]
+
+
+def gait_ocp(env, kind):
+    """:func:`~mtg_envs.rl.feedforward.tracking_ocp`, once per model, MTG table and cycle."""
+    base = env.unwrapped
+    key = ("gait", kind, getattr(base, "fullpath", None), ocp_grf(env),
+           ocp_mtg_table(env).name if kind == "MTG" else None,
+           base.cycle.time[0], base.cycle.time[-1])
+    if key not in _OCP_CACHE:
+        _OCP_CACHE[key] = tracking_ocp(env, kind)
+    return _OCP_CACHE[key]
+
+
+def same_problem_note(config):
+    """Why an MTG pendulum run is not the OCP's problem, or ''."""
+    if env_kinds(config.env_id) == ("pendulum", "MTG"):
+        kw = config.eval_kwargs()
+        missing = [k for k in ("reserve", "smooth_fv") if not kw.get(k)]
+        if missing:
+            return (f"not the OCP's problem: the OCP has {' and '.join(missing)}; set "
+                    f"them in env_kwargs")
+    return ""

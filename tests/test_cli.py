@@ -87,6 +87,28 @@ def test_missing_data_is_a_clear_error(tmp_path, monkeypatch, capsys):
     assert "is not a folder" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv", [
+    ["bench", "--seconds", "0.1", "--rounds", "1"],
+    ["render"],
+    ["train", "gait-td-ppo"],
+    ["evaluate", "baselines/policies/gait-td-warm-ppo"],
+    ["evaluate", "baselines/policies/run-td-dagger-ppo"],
+])
+def test_commands_that_need_data_say_so_before_any_work(tmp_path, monkeypatch, capsys, argv):
+    """Without the data, one line naming the missing file and how to get it, before a
+    benchmark, a rollout or a training starts (they used to fail after 11-19 s)."""
+    empty = tmp_path / "data" / "opensim-gait10dof18musc"
+    empty.mkdir(parents=True)
+    monkeypatch.setenv("MTG_ENVS_DATA", str(empty))
+    root = os.path.dirname(os.path.dirname(__file__))
+    argv = [os.path.join(root, a) if a.startswith("baselines/") else a for a in argv]
+    out = [] if argv[0] == "bench" else ["--out", str(tmp_path / "out")]
+    assert main(argv + out) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mtg-envs: ") and "is not in" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
 def test_reproduce_quick(tmp_path, subject01, capsys):
     assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 0
     res = json.loads((tmp_path / "results.json").read_text())

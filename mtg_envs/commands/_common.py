@@ -29,6 +29,30 @@ def check_trial_files(model, trial):
             raise UserError(f"{path}: no such file")
 
 
+def require_run_data(folder):
+    """:func:`require_data` of a run or policy folder's environment."""
+    from ..rl.config import load_config
+
+    config = load_config(os.path.join(folder, "config.toml"))
+    require_data(config.env_id, config.env_kwargs)
+
+
+def require_data(env_id, env_kwargs=None):
+    """The example data an env needs are there (a one-line error before any long work)."""
+    import gymnasium as gym
+    from gymnasium.envs.registration import load_env_creator
+
+    if env_id not in registry() or (env_kwargs or {}).get("trial") is not None:
+        return
+    dataset = getattr(load_env_creator(gym.spec(env_id).entry_point), "dataset", None)
+    if dataset is None:
+        return
+    from ..data import DATASETS, data_path
+
+    for name in DATASETS[dataset][2]:
+        data_path(name, verify=False)
+
+
 def registry():
     import gymnasium as gym  # mtg_envs/__init__ has registered the environments
 

@@ -3,7 +3,7 @@ mj_step measured in the same run."""
 
 from __future__ import annotations
 
-from ._common import UserError
+from ._common import UserError, require_data
 
 HELP = ('environment steps per second, as ratios to Walker2d-v5 and raw mj_step '
         'measured in the same run')
@@ -15,10 +15,10 @@ def add_arguments(p, parser_class) -> None:
 
 
 def run(args) -> int:
-    from ..jobs.bench import run_benchmark
-
     if args.rounds < 1 or not args.seconds > 0:
         raise UserError(f"--rounds must be a positive integer and --seconds positive, got "
                         f"{args.rounds} and {args.seconds}")
+    require_data("mtg_envs/GaitTrackMTG-v1")  # the gait envs it times need the data
+    from ..jobs.bench import run_benchmark
     run_benchmark(seconds=args.seconds, rounds=args.rounds)
     return 0

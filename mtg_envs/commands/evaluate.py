@@ -3,7 +3,7 @@ tasks (tables, JSON, figures)."""
 
 from __future__ import annotations
 
-from ._common import UserError, check_policy_folder
+from ._common import UserError, check_policy_folder, require_run_data
 
 HELP = ('trained policies against the optimal control solutions of the same tasks '
         '(tables, JSON, figures)')
@@ -30,6 +30,7 @@ def run(args) -> int:
         raise UserError(f"--seed must be >= 0, got {args.seed}")
     for run in args.runs:
         check_policy_folder(run)
+        require_run_data(run)
     from ..rl.training import REPORT_SEED
 
     run_evaluation(args.runs, episodes=args.episodes, out_dir=args.out,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from ._common import UserError, check_policy_folder, registry, mtg_env_ids
+from ._common import UserError, check_policy_folder, mtg_env_ids, registry, require_data, require_run_data
 
 HELP = "GIF of a gait env's reference motion and of a policy's rollout"
 
@@ -19,14 +19,17 @@ def add_arguments(p, parser_class) -> None:
 
 
 def run(args) -> int:
-    from ..jobs.render import render_reference, render_rollout
-
     if args.steps < 1:
         raise UserError(f"--steps must be positive, got {args.steps}")
     if args.policy not in ("zero", "random"):
         check_policy_folder(args.policy)
+        require_run_data(args.policy)
     elif args.env not in registry():
         raise UserError(f"unknown --env {args.env!r}; registered: {mtg_env_ids()}")
+    else:
+        require_data(args.env)
+    from ..jobs.render import render_reference, render_rollout
+
     roll = os.path.join(args.out, "rollout.gif")
     res = render_rollout(roll, args.env, policy=args.policy, steps=args.steps)
     print(f"wrote {roll} ({res['steps']} steps, return {res['return']:.3f})")

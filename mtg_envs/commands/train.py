@@ -3,7 +3,7 @@ evaluations, checkpoints under --out)."""
 
 from __future__ import annotations
 
-from ._common import UserError
+from ._common import UserError, require_data
 
 HELP = ('train stable-baselines3 agents from configurations (logs, evaluations, '
         'checkpoints under --out)')
@@ -24,8 +24,7 @@ def add_arguments(p, parser_class) -> None:
 
 
 def run(args) -> int:
-    from ..jobs.train import check_train_args, run_training
-    from ..rl.config import available_configs
+    from ..rl.config import available_configs, load_config
 
     if args.list:
         print("\n".join(available_configs()))
@@ -34,6 +33,11 @@ def run(args) -> int:
         raise UserError("name at least one configuration (mtg-envs train --list)")
     if args.threads < 1:
         raise UserError(f"--threads must be positive, got {args.threads}")
+    for name in args.configs:  # the data are there, before any training
+        config = load_config(name)
+        require_data(config.env_id, config.env_kwargs)
+    from ..jobs.train import check_train_args, run_training
+
     try:
         check_train_args(args.configs, args.seeds, args.out, args.resume, args.timesteps)
     except ValueError as e:

@@ -36,12 +36,16 @@ def _running_defaults(kwargs: dict, kind: str) -> dict:
 class GaitRunTorqueEnv(GaitTrackTorqueEnv):
     """Torque-driven tracking of subject02's running cycle (see the module docstring)."""
 
+    dataset = DATASET
+
     def __init__(self, **kwargs):
         super().__init__(**_running_defaults(kwargs, "torque"))
 
 
 class GaitRunMTGEnv(GaitTrackMTGEnv):
     """MTG-driven tracking of subject02's running cycle (see the module docstring)."""
+
+    dataset = DATASET
 
     def __init__(self, **kwargs):
         super().__init__(**_running_defaults(kwargs, "mtg"))

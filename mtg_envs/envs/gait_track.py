@@ -117,6 +117,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"]}
     task_family = "gait"
+    dataset = "subject01"  # the example data its default trial comes from
 
     def __init__(self, *, n_act, mtg_kwargs, xml_file, frame_skip, trial, cycle_body,
                  reward_weights, effort_weight, assist, assist_weight, reference_steps,

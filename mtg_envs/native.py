@@ -4,10 +4,14 @@ The function's C code is CasADi's own code generation of the symbolic expression
 compiled MTG is the same equations as the numpy and CasADi paths, not a re-implementation.
 The shared library is cached under ``$XDG_CACHE_HOME/mtg_envs/native`` (default
 ``~/.cache/...``), keyed by the hash of the generated source, built with the system C
-compiler (``$CC``, else ``cc``), written to a temporary name and renamed atomically so
+compiler (``$CC``, which may carry flags such as ``gcc -O0``, else ``cc``), checked before
+it is cached (loaded in a child process and evaluated against CasADi's own evaluation of
+the function at a random point: a compiler that exits 0 but writes junk poisons nothing),
+written to a temporary name and renamed atomically so
 parallel workers never load a half-written file. Beside it, ``<lib>.so.sha256`` holds
 the library's checksum, written (atomically too) after the library: a cached library
-is loaded only if it matches, and rebuilt otherwise. A library cut short (a full disk,
+is loaded only if it matches and its ELF header's tables lie inside the file, and
+rebuilt otherwise. A library cut short (a full disk,
 a killed copy) would otherwise be mapped by the dynamic loader and kill the process
 with SIGBUS on first use, and again on every later run.
 
@@ -19,9 +23,13 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import json
 import os
+import shlex
 import shutil
+import struct
 import subprocess
+import sys
 import tempfile
 
 import casadi as ca
@@ -39,9 +47,12 @@ def _cache_dir():
 
 def compile_function(fun: ca.Function) -> str:
     """Path of a shared library holding ``fun`` as C (built and cached on first use)."""
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if not compiler:
-        raise NativeUnavailable("no C compiler found (set CC)")
+    cc = os.environ.get("CC", "").strip()
+    compiler = shlex.split(cc) if cc else [c for c in (shutil.which("cc") or
+                                                        shutil.which("gcc"),) if c]
+    if not compiler or not shutil.which(compiler[0]):
+        raise NativeUnavailable(f"no C compiler found ({'CC=' + cc if cc else 'cc, gcc'}); "
+                                "set CC")
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator(f"{fun.name()}.c", {"with_header": False, "casadi_int": "long long int"})
         gen.add(fun)
@@ -55,10 +66,11 @@ def compile_function(fun: ca.Function) -> str:
             return lib
         os.makedirs(cache, exist_ok=True)
         out = os.path.join(tmp, "lib.so")
-        proc = subprocess.run([compiler, "-O2", "-shared", "-fPIC", "-o", out, src],
+        proc = subprocess.run([*compiler, "-O2", "-shared", "-fPIC", "-o", out, src],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             raise NativeUnavailable(f"compiling {fun.name()} failed: {proc.stderr[-500:]}")
+        _check_build(fun, out, " ".join(compiler))
         with open(out, "rb") as f:
             _atomic_write(lib, f.read(), cache)
         _atomic_write(lib + ".sha256", _sha256(lib).encode(), cache)
@@ -83,13 +95,83 @@ def _atomic_write(path, content: bytes, folder) -> None:
 
 
 def cached_library_is_valid(lib) -> bool:
-    """True if ``lib`` exists and matches the checksum written beside it."""
+    """True if ``lib`` exists, matches the checksum written beside it and is a whole ELF
+    file (a checksum rewritten to match a truncated file does not pass)."""
     try:
         with open(lib + ".sha256") as f:
             expected = f.read().strip()
-        return _sha256(lib) == expected
+        return _sha256(lib) == expected and _elf_is_whole(lib)
     except OSError:
         return False
+
+
+def _elf_is_whole(path) -> bool:
+    """The ELF header's program and section header tables, and every segment, lie inside
+    the file (True for a non-ELF file: other platforms' formats are not checked)."""
+    size = os.path.getsize(path)
+    with open(path, "rb") as f:
+        head = f.read(64)
+        if head[:4] != b"\x7fELF":
+            return sys.platform != "linux"
+        if head[4] != 2 or len(head) < 64:  # 64-bit ELF only (what the wheels run on)
+            return head[4] == 1
+        end = "<" if head[5] == 1 else ">"
+        phoff, shoff = struct.unpack(end + "QQ", head[0x20:0x30])
+        phentsize, phnum, shentsize, shnum = struct.unpack(end + "HHHH", head[0x36:0x3E])
+        if phoff + phentsize * phnum > size or shoff + shentsize * shnum > size:
+            return False
+        f.seek(phoff)
+        for _ in range(phnum):
+            ph = f.read(phentsize)
+            if len(ph) < 0x28:
+                return False
+            p_offset, = struct.unpack(end + "Q", ph[0x08:0x10])
+            p_filesz, = struct.unpack(end + "Q", ph[0x20:0x28])
+            if p_offset + p_filesz > size:
+                return False
+    return True
+
+
+_CHECK = """
+import ctypes, json, sys
+spec = json.loads(sys.stdin.read())
+fn = getattr(ctypes.CDLL(spec["lib"]), spec["name"])
+fn.restype = ctypes.c_int
+fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+ins = [(ctypes.c_double * max(len(x), 1))(*x) for x in spec["inputs"]]
+outs = [(ctypes.c_double * max(n, 1))() for n in spec["out_sizes"]]
+P = ctypes.c_void_p
+arg = (P * max(spec["sz_arg"], 1))(*[ctypes.cast(a, P) for a in ins])
+res = (P * max(spec["sz_res"], 1))(*[ctypes.cast(o, P) for o in outs])
+iw = (ctypes.c_longlong * max(spec["sz_iw"], 1))()
+w = (ctypes.c_double * max(spec["sz_w"], 1))()
+status = fn(arg, res, iw, w, 0)
+print(json.dumps({"status": status, "outputs": [list(o)[:n] for o, n in zip(outs, spec["out_sizes"])]}))
+"""
+
+
+def _check_build(fun: ca.Function, lib: str, compiler: str) -> None:
+    """Load a freshly built library in a child process and compare one evaluation with
+    CasADi's own; raise :class:`NativeUnavailable` (nothing is cached) if it differs."""
+    rng = np.random.default_rng(0)
+    inputs = [rng.uniform(0.1, 0.9, fun.nnz_in(i)) for i in range(fun.n_in())]
+    expected = [np.asarray(ca.DM(v)).ravel() for v in
+                fun.call([ca.DM(x) for x in inputs])]
+    spec = {"lib": lib, "name": fun.name(), "inputs": [x.tolist() for x in inputs],
+            "out_sizes": [fun.nnz_out(i) for i in range(fun.n_out())],
+            "sz_arg": fun.sz_arg(), "sz_res": fun.sz_res(), "sz_iw": fun.sz_iw(),
+            "sz_w": fun.sz_w()}
+    proc = subprocess.run([sys.executable, "-c", _CHECK], input=json.dumps(spec),
+                          capture_output=True, text=True, timeout=120)
+    what = f"the library {compiler} built for {fun.name()}"
+    if proc.returncode != 0:
+        raise NativeUnavailable(f"{what} does not load or crashes (exit {proc.returncode}): "
+                                f"{proc.stderr.strip()[-300:]}")
+    got = json.loads(proc.stdout)
+    if got["status"] != 0 or not all(
+            np.allclose(g, e, rtol=1e-9, atol=1e-12) for g, e in zip(got["outputs"], expected)):
+        raise NativeUnavailable(f"{what} computes other values than CasADi's own evaluation; "
+                                "it is not cached")
 
 
 class NativeFunction:

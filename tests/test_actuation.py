@@ -241,3 +241,49 @@ def test_a_truncated_cached_library_is_rebuilt_not_loaded(tmp_path):
     third = _make_pendulum_env_in_a_subprocess(tmp_path)
     assert third.returncode == 0 and all(cached_library_is_valid(str(p)) for p in libs)
     assert not list((tmp_path / "mtg_envs" / "native").glob("*.part"))  # nothing left over
+
+
+def test_a_truncated_library_with_a_rewritten_checksum_is_rebuilt(tmp_path):
+    """The checksum rewritten to match the cut file (SIGBUS on load before): the ELF
+    header's tables no longer fit in the file, so it is rebuilt, not loaded."""
+    from mtg_envs.native import _sha256, cached_library_is_valid
+
+    assert _make_pendulum_env_in_a_subprocess(tmp_path).returncode == 0
+    libs = list((tmp_path / "mtg_envs" / "native").glob("*.so"))
+    for lib in libs:
+        data = lib.read_bytes()
+        lib.write_bytes(data[:len(data) * 3 // 4])
+        (lib.parent / (lib.name + ".sha256")).write_text(_sha256(str(lib)))
+        assert not cached_library_is_valid(str(lib))
+    again = _make_pendulum_env_in_a_subprocess(tmp_path)
+    assert again.returncode == 0 and "ok" in again.stdout, (again.returncode, again.stderr)
+    assert all(cached_library_is_valid(str(p)) for p in libs)
+
+
+def _fake_compiler(tmp_path, body):
+    script = tmp_path / "fakecc"
+    script.write_text("#!/bin/sh\n" + body + "\n")
+    script.chmod(0o755)
+    return str(script)
+
+
+def test_a_compiler_that_writes_junk_poisons_nothing(tmp_path, monkeypatch):
+    """A 'compiler' that exits 0 after writing junk (or a library computing something
+    else) is caught by the check before caching: numpy is used, nothing is cached, and
+    the next run with a real compiler builds the library."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    # writes junk to the file after -o
+    junk = _fake_compiler(tmp_path, 'while [ "$1" != "-o" ]; do shift; done; '
+                                    'echo junk > "$2"; exit 0')
+    monkeypatch.setenv("CC", junk)
+    m = model(GOOD)
+    act = MTGActuation(m, PENDULUM)
+    with pytest.warns(RuntimeWarning, match="using numpy"):
+        act.bind(mujoco.MjData(m))
+    assert act.backend == "numpy"
+    assert not list((tmp_path / "cache").rglob("*.so"))
+    # a compiler with flags in CC works (it used to be taken as one program's name)
+    monkeypatch.setenv("CC", "cc -O0")
+    act = MTGActuation(m, PENDULUM, backend="native")
+    act.bind(mujoco.MjData(m))
+    assert act.backend == "native" and list((tmp_path / "cache").rglob("*.so"))

@@ -258,3 +258,23 @@ def test_a_damaged_run_folder_is_one_line_before_any_episode(tmp_path, capsys, w
         err = capsys.readouterr().err
         assert err.startswith("mtg-envs: ") and len(err.strip().splitlines()) == 1, err
         assert re.search(message, err), err
+
+
+def test_demo_frame_titles_fit_the_figure(tmp_path):
+    """The title of a 480-px frame ("...endulumMTG-v0 ... q = -68.83 de" was clipped on
+    both sides): every line of the drawn title lies inside the saved figure."""
+    import numpy as np
+
+    from mtg_envs.jobs.demo import _save_png
+
+    title = ("PendulumMTG-v1, simulation III (-70 -> +70 deg): final frame, t = 1.00 s, "
+             "q = -68.83 deg")
+    fig = _save_png(str(tmp_path / "f.png"), np.zeros((480, 480, 3), np.uint8), title)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    renderer = FigureCanvasAgg(fig).get_renderer()  # the figure was closed after saving
+    [text] = fig.texts
+    box = text.get_window_extent(renderer)
+    w, h = fig.get_size_inches() * fig.dpi
+    assert 4 <= box.x0 and box.x1 <= w - 4 and 0 <= box.y0 and box.y1 <= h, (box, w, h)
+    assert text.get_text().replace("\n", " ") == title

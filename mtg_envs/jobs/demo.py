@@ -128,8 +128,9 @@ def run_demo(out_dir: str = "out/demo", presets=("I", "II", "III", "IV"), gait=T
     return results
 
 
-def _save_png(path, frame, title) -> bool:
-    """Save the frame with its title; False (and a note) without matplotlib."""
+def _save_png(path, frame, title):
+    """Save the frame with its title (the figure, closed); False (and a note) without
+    matplotlib."""
     try:
         import matplotlib
 
@@ -139,12 +140,18 @@ def _save_png(path, frame, title) -> bool:
         print(f"note: {os.path.basename(path)} skipped: matplotlib is not installed "
               "(pip install matplotlib, or the `plot` extra)", flush=True)
         return False
+    import textwrap
+
     h, w = frame.shape[:2]
-    fig = plt.figure(figsize=(w / 100, h / 100 + 0.4), dpi=100)
-    ax = fig.add_axes((0, 0, 1, h / (h + 40)))
+    # wrapped to the frame's width (8 pt is 5-6 px per character at 100 dpi), with
+    # room above the frame for every line: a long title was clipped on both sides
+    lines = textwrap.wrap(title, width=max(20, int(w / 6.8)))
+    top = 14 * len(lines) + 10  # px
+    fig = plt.figure(figsize=(w / 100, (h + top) / 100), dpi=100)
+    ax = fig.add_axes((0, 0, 1, h / (h + top)))
     ax.imshow(frame)
     ax.axis("off")
-    fig.suptitle(title, fontsize=8, y=0.99)
+    fig.text(0.5, 1 - 4 / (h + top), "\n".join(lines), fontsize=8, ha="center", va="top")
     fig.savefig(path)
     plt.close(fig)
-    return True
+    return fig

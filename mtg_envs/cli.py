@@ -1,7 +1,7 @@
 """Command line of mtg_envs: ``mtg-envs <command> ...``.
 
-Each command lives in its own module of :mod:`mtg_envs.commands` (``HELP``,
-``add_arguments(parser, parser_class)``, ``run(args)``: its checks, then its job from
+Each command lives in its own module of :mod:`mtg_envs.commands` (its docstring is its
+help; ``add_arguments(parser, parser_class)``, ``run(args)``: its checks, then its job from
 :mod:`mtg_envs.jobs`); the modules import only the standard library at import time, so
 ``--help`` is fast. Every mistake of the user is one line, ``mtg-envs: ...``, exit
 status 2, found before any long work.
@@ -39,6 +39,12 @@ def main(argv=None) -> int:
         return 2
 
 
+def _help(command) -> str:
+    """A command's help: its module docstring after "``mtg-envs <name>``: "."""
+    doc = " ".join(command.__doc__.split())
+    return doc.split(": ", 1)[1].rstrip(".")
+
+
 def _main(argv=None) -> int:
     # every (sub)command's --help shows its defaults
     parser_class = functools.partial(argparse.ArgumentParser,
@@ -47,7 +53,8 @@ def _main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=parser_class)
     for name in COMMANDS:
         command = importlib.import_module(f".commands.{name.replace('-', '_')}", __package__)
-        p = sub.add_parser(name, help=command.HELP, description=command.HELP)
+        text = _help(command)
+        p = sub.add_parser(name, help=text, description=text)
         command.add_arguments(p, parser_class)
         p.set_defaults(command_run=command.run)
     args = parser.parse_args(argv)

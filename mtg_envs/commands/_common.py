@@ -20,6 +20,22 @@ def check_fitted_table(option, models, fitted_table):
         raise UserError(f"{fitted_table}: no such file (run `mtg-envs fit-mtg`)")
 
 
+def add_model_arguments(p) -> None:
+    """``--model`` (TD, MTG, MTG-fitted) and ``--fitted-table``, as the gait jobs take them."""
+    p.add_argument("--model", default="TD", help="TD, MTG (Table 3), MTG-fitted (needs "
+                   "--fitted-table)")
+    p.add_argument("--fitted-table", default=None,
+                   help="MTG table for MTG-fitted (mtg-envs fit-mtg writes "
+                        "out/fit_mtg/tables/hat2d-outside-cycle.json)")
+
+
+def check_model(args, models) -> None:
+    """``--model`` is one of ``models``; MTG-fitted has its table."""
+    if args.model not in models:
+        raise UserError(f"unknown --model {args.model!r}; choose from {', '.join(models)}")
+    check_fitted_table("--model", [args.model], args.fitted_table)
+
+
 def check_trial_files(model, trial):
     """--model and --trial (3 or 4 files) exist (one line otherwise)."""
     if trial is not None and len(trial) not in (3, 4):

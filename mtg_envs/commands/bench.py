@@ -5,9 +5,6 @@ from __future__ import annotations
 
 from ._common import UserError, require_data
 
-HELP = ('environment steps per second, as ratios to Walker2d-v5 and raw mj_step '
-        'measured in the same run')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("--seconds", type=float, default=2.0, help="timed seconds per env")

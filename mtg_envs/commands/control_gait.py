@@ -4,19 +4,11 @@ episodes.png."""
 
 from __future__ import annotations
 
-from ._common import UserError, check_fitted_table
-
-HELP = ('TVLQR around the periodic contact-tracking optimum, driving a gait env (no '
-        'assist): open-loop drift and seeded 1000-step episodes; results.json, '
-        'episodes.png')
+from ._common import UserError, add_model_arguments, check_model
 
 
 def add_arguments(p, parser_class) -> None:
-    p.add_argument("--model", default="TD", help="TD, MTG (Table 3), MTG-fitted (needs "
-                   "--fitted-table)")
-    p.add_argument("--fitted-table", default=None,
-                   help="MTG table for MTG-fitted (mtg-envs fit-mtg writes "
-                        "out/fit_mtg/tables/hat2d-outside-cycle.json)")
+    add_model_arguments(p)
     p.add_argument("--episodes", type=int, default=10, help="seeded episodes (default 10)")
     p.add_argument("--seed", type=int, default=1000,
                    help="first episode seed (default 1000; the controller's weights were "
@@ -27,9 +19,7 @@ def add_arguments(p, parser_class) -> None:
 def run(args) -> int:
     from ..jobs.control_gait import MODELS, run_control_gait
 
-    if args.model not in MODELS:
-        raise UserError(f"unknown --model {args.model!r}; choose from {', '.join(MODELS)}")
-    check_fitted_table("--model", [args.model], args.fitted_table)
+    check_model(args, MODELS)
     if args.episodes < 1:
         raise UserError(f"--episodes must be at least 1, got {args.episodes}")
     if args.seed < 0:

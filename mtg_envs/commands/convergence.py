@@ -3,9 +3,6 @@
 
 from __future__ import annotations
 
-HELP = ('timestep convergence and stability of the MTG environments (implicit and '
-        'explicit MTG integration)')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("--out", default="out/convergence", help="output folder")

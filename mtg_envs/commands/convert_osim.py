@@ -7,9 +7,6 @@ import os
 
 from ._common import UserError
 
-HELP = ('write <name>_body.xml, <name>.xml (torque driven) and <name>_mtg.xml from a '
-        'gait10dof18musc-family .osim')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("osim", help="the .osim file")

@@ -5,9 +5,6 @@ from __future__ import annotations
 import os
 
 
-HELP = 'the example data (subject01 walking, subject02 running)'
-
-
 def add_arguments(p, parser_class) -> None:
     data_sub = p.add_subparsers(dest="data_command", required=True,
                                  parser_class=parser_class)

@@ -3,9 +3,6 @@ a computed-torque controller; print costs, save a rendered frame of each."""
 
 from __future__ import annotations
 
-HELP = ("roll out both pendulum envs through the thesis' four simulations with a "
-        'computed-torque controller; print costs, save a rendered frame of each')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("--out", default="out/demo", help="output folder")

@@ -5,9 +5,6 @@ from __future__ import annotations
 
 from ._common import UserError, check_policy_folder, require_run_data
 
-HELP = ('trained policies against the optimal control solutions of the same tasks '
-        '(tables, JSON, figures)')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("runs", nargs="+", help="run folders (out/train/<config>/seed<k>) or "

@@ -5,9 +5,6 @@ from __future__ import annotations
 
 from ._common import check_policy_folder
 
-HELP = ("copy a finished run's policy into a folder small enough to commit (model "
-        'without optimiser state, normalisation, config, credit)')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("run", help="run folder (out/train/<config>/seed<k>)")

@@ -5,9 +5,6 @@ from __future__ import annotations
 
 from ._common import UserError, check_trial_files
 
-HELP = ("subject-specific MTG parameters from subject01's ID torques, cross-validated"
-        ' by MTG tracking beside Table 3 and TD')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("--out", default="out/fit_mtg", help="output folder")

@@ -5,9 +5,6 @@ from __future__ import annotations
 
 from ._common import UserError, check_trial_files
 
-HELP = ("inverse dynamics of hat2d.xml on subject01 against OpenSim's ID: RMSE table,"
-        ' JSON and figure')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("--out", default="out/gait_id", help="output folder")

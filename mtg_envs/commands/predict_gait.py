@@ -4,20 +4,12 @@ prediction.png."""
 
 from __future__ import annotations
 
-from ._common import UserError, check_fitted_table
-
-HELP = ('predictive walking (half cycle, mirrored; smooth contact; effort cost) '
-        "compared with subject01's cycle: results.json, prediction.sto, "
-        'prediction.png')
+from ._common import UserError, add_model_arguments, check_model
 
 
 def add_arguments(p, parser_class) -> None:
-    p.add_argument("--model", default="TD", help="TD, MTG (Table 3), MTG-fitted (needs "
-                   "--fitted-table)")
+    add_model_arguments(p)
     p.add_argument("--out", default="out/predict_gait", help="output folder")
-    p.add_argument("--fitted-table", default=None,
-                   help="MTG table for MTG-fitted (mtg-envs fit-mtg writes "
-                        "out/fit_mtg/tables/hat2d-outside-cycle.json)")
     p.add_argument("--speed", type=float, default=None,
                    help="average speed, m/s (None: subject01's, 1.12)")
     p.add_argument("--duration", nargs=2, type=float, default=None, metavar=("MIN", "MAX"),
@@ -29,9 +21,7 @@ def add_arguments(p, parser_class) -> None:
 def run(args) -> int:
     from ..jobs.predict_gait import MODELS, run_predict_gait
 
-    if args.model not in MODELS:
-        raise UserError(f"unknown --model {args.model!r}; choose from {', '.join(MODELS)}")
-    check_fitted_table("--model", [args.model], args.fitted_table)
+    check_model(args, MODELS)
     if args.duration is not None and not 0 < args.duration[0] < args.duration[1]:
         raise UserError(f"--duration MIN MAX contradict each other: need 0 < MIN < MAX, "
                         f"got {args.duration[0]:g} {args.duration[1]:g}")

@@ -6,8 +6,6 @@ import os
 
 from ._common import UserError, check_policy_folder, mtg_env_ids, registry, require_data, require_run_data
 
-HELP = "GIF of a gait env's reference motion and of a policy's rollout"
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("--env", default="mtg_envs/GaitTrackTorque-v1", help="environment id")

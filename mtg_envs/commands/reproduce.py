@@ -8,9 +8,6 @@ from ._common import UserError
 #: The coarsest tracking mesh reproduce accepts (the default is 58 on the thesis' window).
 MIN_INTERVALS = 20
 
-HELP = ("the thesis' optimal control experiments: results.json, Tables 7-13 beside "
-        "the thesis', figures, report")
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("--out", default="out/reproduce", help="output folder")

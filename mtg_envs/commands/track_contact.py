@@ -5,9 +5,6 @@ from __future__ import annotations
 
 from ._common import UserError, check_fitted_table
 
-HELP = ('tracking OCP with the smooth contact model beside prescribed GRF (TD, MTG, '
-        'MTG with a fitted table): results.json, tables.md')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("--out", default="out/track_contact", help="output folder")

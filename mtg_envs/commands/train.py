@@ -5,9 +5,6 @@ from __future__ import annotations
 
 from ._common import UserError, require_data
 
-HELP = ('train stable-baselines3 agents from configurations (logs, evaluations, '
-        'checkpoints under --out)')
-
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("configs", nargs="*", help="bundled configuration names or TOML paths")

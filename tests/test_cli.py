@@ -278,3 +278,42 @@ def test_demo_frame_titles_fit_the_figure(tmp_path):
     w, h = fig.get_size_inches() * fig.dpi
     assert 4 <= box.x0 and box.x1 <= w - 4 and 0 <= box.y0 and box.y1 <= h, (box, w, h)
     assert text.get_text().replace("\n", " ") == title
+
+
+def _ik_variant(subject01, tmp_path, kind):
+    lines = open(subject01["subject01_walk_IK.mot"]).read().splitlines()
+    end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
+    if kind == "1e300":
+        cells = lines[end + 12].split("\t")
+        cells[3] = "1e300"
+        lines[end + 12] = "\t".join(cells)
+    else:  # a dropped frame
+        del lines[end + 20]
+    path = tmp_path / f"ik_{kind}.mot"
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+@pytest.mark.parametrize("command", ["gait-id", "fit-mtg"])
+@pytest.mark.parametrize("kind, message", [("1e300", "1e\\+300 m is not a plausible value"),
+                                           ("dropped", "frames are not evenly spaced")])
+def test_a_bad_trial_is_one_line_from_the_cli(subject01, tmp_path, capsys, command, kind,
+                                              message):
+    trial = [_ik_variant(subject01, tmp_path, kind), subject01["subject01_walk_grf.mot"],
+             subject01["subject01_walk_grf.xml"], subject01["subject01_walk_ID.sto"]]
+    extra = ["--no-track"] if command == "fit-mtg" else []
+    assert main([command, "--out", str(tmp_path / "out"), "--trial", *trial, *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mtg-envs: ") and len(err.strip().splitlines()) == 1
+    assert re.search(message, err), err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["demo", "--presets", "V"], "unknown --presets 'V'"),
+    (["convergence", "--seed", "-1"], "--seed must be >= 0"),
+    (["gait-id", "--window", "100", "200"], "window 100.0-200.0 s holds fewer than two"),
+])
+def test_more_bad_arguments_are_one_line(subject01, tmp_path, capsys, argv, message):
+    assert main(argv + ["--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mtg-envs: ") and message in err and len(err.splitlines()) == 1

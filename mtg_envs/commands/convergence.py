@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from ._common import UserError
+
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("--out", default="out/convergence", help="output folder")
@@ -10,6 +12,8 @@ def add_arguments(p, parser_class) -> None:
 
 
 def run(args) -> int:
+    if args.seed < 0:
+        raise UserError(f"--seed must be >= 0, got {args.seed}")
     from ..jobs.convergence import run_convergence
 
     run_convergence(args.out, seed=args.seed)

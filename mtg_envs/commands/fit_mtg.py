@@ -36,7 +36,13 @@ def run(args) -> int:
     if args.trial is not None:
         from ..data import GaitTrial
 
-        trial = GaitTrial.from_files(*args.trial)
-    run_fit_mtg(args.out, splits=tuple(dict.fromkeys(args.split)), a_max=args.a_max,
-                track_window=not args.no_track, trial=trial, xml_file=args.model)
+        try:  # the trial's own checks, one line
+            trial = GaitTrial.from_files(*args.trial)
+        except ValueError as e:
+            raise UserError(str(e)) from None
+    try:  # the trial mapped onto the model: its checks, one line
+        run_fit_mtg(args.out, splits=tuple(dict.fromkeys(args.split)), a_max=args.a_max,
+                    track_window=not args.no_track, trial=trial, xml_file=args.model)
+    except ValueError as e:
+        raise UserError(str(e)) from None
     return 0

@@ -24,6 +24,9 @@ def run(args) -> int:
     check_trial_files(args.model, args.trial)
     if args.window is not None and not args.window[0] < args.window[1]:
         raise UserError(f"--window must have T0 < T1, got {args.window}")
-    run_gait_id(args.out, xml_file=args.model, trial_files=args.trial,
-                window=args.window)
+    try:  # the trial's own checks (implausible values, missing columns, a window outside)
+        run_gait_id(args.out, xml_file=args.model, trial_files=args.trial,
+                    window=args.window)
+    except ValueError as e:
+        raise UserError(str(e)) from None
     return 0

@@ -115,6 +115,14 @@ class GaitTrial:
                               stacklevel=2)
         if len(t) < 8:
             raise ValueError(f"{coordinates}: {len(t)} frames are too few for a trial")
+        dt = np.diff(t)
+        step = float(np.median(dt))
+        uneven = np.flatnonzero(np.abs(dt - step) > 1e-3 * step)
+        if uneven.size:
+            i = int(uneven[0])
+            raise ValueError(f"{coordinates}: frames are not evenly spaced: {dt[i]:g} s from "
+                             f"t = {t[i]:g} s (data row {i + 1}) to the next, against "
+                             f"{step:g} s elsewhere (a dropped or repeated frame?)")
         if cutoff is not None:
             q = lowpass(q, t, cutoff)
         spline = make_interp_spline(t, q, k=5)

@@ -312,6 +312,19 @@ def test_degenerate_problems_are_refused_not_solved():
     p.x_initial = [3.0, 0.0]
     with pytest.raises(ValueError, match=r"x_initial\[0\] = 3 is outside the state bounds"):
         solve(p)
+    # scales and guesses (CasADi said "lb <= ub", or numpy a reshape error)
+    for field, value, message in (
+            ("x_scale", [0.0, 1.0], "x_scale must be 2 finite positive"),
+            ("x_scale", [np.nan, 1.0], "x_scale must be 2 finite positive"),
+            ("x_scale", [1.0, 1.0, 1.0], "x_scale must be 2 finite positive"),
+            ("u_scale", [-1.0, 1.0], "u_scale must be 2 finite positive"),
+            ("x_guess", lambda s: [0.0, 0.0, 0.0], r"x_guess\(0\) must be 2 finite values"),
+            ("u_guess", lambda s: [np.nan, 0.0], r"u_guess\(0\) must be 2 finite values"),
+    ):
+        p = build("TD", -1.2, -0.3, intervals=3)
+        setattr(p, field, value)
+        with pytest.raises(ValueError, match=message):
+            solve(p)
 
 
 def test_tracking_arguments_are_checked(short_window):

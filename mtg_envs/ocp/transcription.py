@@ -161,6 +161,22 @@ def check_problem(problem: Problem) -> None:
     checks.mesh(problem.mesh)
     xlo, xhi = checks.bounds("x_bounds", problem.x_bounds, nx)
     checks.bounds("u_bounds", problem.u_bounds, nu)
+    for name, scale, n in (("x_scale", problem.x_scale, nx), ("u_scale", problem.u_scale, nu)):
+        if scale is None:
+            continue
+        v = np.asarray(scale, dtype=float)
+        if v.shape != (n,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
+            raise ValueError(f"{name} must be {n} finite positive magnitudes (one per "
+                             f"variable), got {np.array2string(v, threshold=8)}")
+    for name, guess, n in (("x_guess", problem.x_guess, nx), ("u_guess", problem.u_guess, nu)):
+        if not callable(guess):
+            raise TypeError(f"{name} must be a callable s -> value (s in [0, 1]), got "
+                            f"{type(guess).__name__}")
+        for s_ in (0.0, 1.0):
+            v = np.asarray(guess(s_), dtype=float).ravel()
+            if v.size != n or not np.all(np.isfinite(v)):
+                raise ValueError(f"{name}({s_:g}) must be {n} finite values, got "
+                                 f"{v.size} ({np.array2string(v, threshold=8)})")
     if isinstance(problem.T, (tuple, list)):
         if len(problem.T) != 3:
             raise ValueError(f"T must be a fixed time or (T_min, T_max, T_guess), got "

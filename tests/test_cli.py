@@ -317,3 +317,18 @@ def test_more_bad_arguments_are_one_line(subject01, tmp_path, capsys, argv, mess
     assert main(argv + ["--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("mtg-envs: ") and message in err and len(err.splitlines()) == 1
+
+
+def test_export_policy_never_overwrites_a_policy_unasked(tmp_path, capsys):
+    import shutil
+
+    root = os.path.dirname(os.path.dirname(__file__))
+    src = os.path.join(root, "baselines", "policies", "pendulum-td-goal-ppo")
+    dest = tmp_path / "dest"
+    shutil.copytree(os.path.join(root, "baselines", "policies", "pendulum-mtg-goal-ppo"), dest)
+    before = (dest / "model.zip").read_bytes()
+    assert main(["export-policy", src, str(dest)]) == 2
+    assert "holds files already" in capsys.readouterr().err
+    assert (dest / "model.zip").read_bytes() == before
+    assert main(["export-policy", src, str(dest), "--force"]) == 0
+    assert (dest / "model.zip").read_bytes() != before

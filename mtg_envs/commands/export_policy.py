@@ -3,17 +3,26 @@ commit (model without optimiser state, normalisation, config, credit)."""
 
 from __future__ import annotations
 
-from ._common import check_policy_folder
+import os
+
+from ._common import UserError, check_policy_folder
 
 
 def add_arguments(p, parser_class) -> None:
     p.add_argument("run", help="run folder (out/train/<config>/seed<k>)")
     p.add_argument("dest", help="target folder, e.g. baselines/policies/<name>")
+    p.add_argument("--force", action="store_true",
+                   help="replace the files of a policy already in DEST")
 
 
 def run(args) -> int:
+    check_policy_folder(args.run)
+    if os.path.isdir(args.dest) and os.listdir(args.dest) and not args.force:
+        raise UserError(f"{args.dest} holds files already (a policy?): choose another folder, "
+                        "or --force to replace them")
+    if os.path.abspath(args.dest) == os.path.abspath(args.run):
+        raise UserError(f"{args.dest} is the run folder itself")
     from ..jobs.train import export_policy
 
-    check_policy_folder(args.run)
     print(f"wrote {export_policy(args.run, args.dest)}")
     return 0

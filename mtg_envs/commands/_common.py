@@ -55,12 +55,11 @@ def require_run_data(folder):
 
 def require_data(env_id, env_kwargs=None):
     """The example data an env needs are there (a one-line error before any long work)."""
-    import gymnasium as gym
-    from gymnasium.envs.registration import load_env_creator
-
     if env_id not in registry() or (env_kwargs or {}).get("trial") is not None:
         return
-    dataset = getattr(load_env_creator(gym.spec(env_id).entry_point), "dataset", None)
+    from ..envs import env_dataset
+
+    dataset = env_dataset(env_id)
     if dataset is None:
         return
     from ..data import DATASETS, data_path

@@ -141,12 +141,13 @@ def data_path(name: str, verify: bool = True) -> str:
     digest = DATASETS[dataset][2][name][1]
     path = os.path.join(data_dir(dataset), name)
     if not os.path.isfile(path):
-        flag = "" if dataset == "subject01" else f" --dataset {dataset}"
-        how = (f"{ENV_VAR} names the folder beside it" if os.environ.get(ENV_VAR)
-               and dataset != "subject01" else f"the folder {ENV_VAR} names"
-               if os.environ.get(ENV_VAR) else
-               f"the cache; run `mtg-envs data fetch{flag}` (or set "
-               f"{ENV_VAR} to a folder that holds the files)")
+        if os.environ.get(ENV_VAR):
+            how = (f"the folder {ENV_VAR} names" if dataset == "subject01" else
+                   f"the folder beside the one {ENV_VAR} names")
+        else:
+            flag = "" if dataset == "subject01" else f" --dataset {dataset}"
+            how = (f"the cache; run `mtg-envs data fetch{flag}` (or set {ENV_VAR} to a "
+                   "folder that holds the files)")
         raise DataNotFoundError(f"{name} is not in {os.path.dirname(path)} ({how})")
     if verify:
         got = sha256(path)

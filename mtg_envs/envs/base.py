@@ -47,8 +47,9 @@ def _headless_gl(render_mode) -> None:
 
 
 #: MuJoCo's warnings of a diverged state (it then resets the data to the reference pose).
-_INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                         mujoco.mjtWarning.mjWARN_BADQACC)
+_INSTABILITY_WARNINGS = [int(mujoco.mjtWarning.mjWARN_BADQPOS),
+                         int(mujoco.mjtWarning.mjWARN_BADQVEL),
+                         int(mujoco.mjtWarning.mjWARN_BADQACC)]
 
 
 class MTGMujocoEnv(MujocoEnv):
@@ -194,16 +195,14 @@ class MTGMujocoEnv(MujocoEnv):
             if contact is not None:
                 contact.apply()
             mujoco.mj_step(model, data)
-            if self._instability_count() != unstable:
-                # MuJoCo found a NaN/huge qpos, qvel or qacc and reset the state to the
-                # model's reference pose, silently but for a warning: the step diverged
-                self._unstable = True
-                break
             self._after_substep(tau_mtg)
+        # MuJoCo found a NaN/huge qpos, qvel or qacc and reset the state to the model's
+        # reference pose, silently but for a warning: the step diverged (checked once per
+        # env step; what the sub-steps after the reset did is discarded with the step)
+        self._unstable = self._unstable or self._instability_count() != unstable
 
     def _instability_count(self) -> int:
-        w = self.data.warning
-        return int(sum(w[k].number for k in _INSTABILITY_WARNINGS))
+        return int(self.data.warning.number[_INSTABILITY_WARNINGS].sum())
 
     def _after_substep(self, tau_mtg) -> None:
         """Hook run after each physics step (e.g. to integrate running costs)."""

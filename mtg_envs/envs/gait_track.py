@@ -217,15 +217,14 @@ class _GaitTrackEnv(MTGMujocoEnv):
         ``tracking_rmse_deg``: joint -> deg (the 7 joints); ``pelvis_rmse``: ``tilt_deg``,
         ``tx_m``, ``ty_m``; ``torque_rmse`` (with the trial's torques): joint -> N m.
         """
-        rmse = np.sqrt(self._sq_q / max(self._n, 1))
-        tx, ty, tilt = rmse[self._pelvis_qpos]
-        out = {"tracking_rmse_deg": {j: math.degrees(rmse[k])
-                                     for j, k in zip(JOINTS, self._joint_qpos)},
-               "pelvis_rmse": {"tilt_deg": math.degrees(tilt), "tx_m": float(tx),
-                               "ty_m": float(ty)}}
+        n = max(self._n, 1)
+        rmse = np.sqrt(self._sq_q / n)
+        tx, ty, tilt = rmse[self._pelvis_qpos].tolist()
+        out = {"tracking_rmse_deg": dict(zip(JOINTS, np.degrees(rmse[self._joint_qpos])
+                                             .tolist())),
+               "pelvis_rmse": {"tilt_deg": math.degrees(tilt), "tx_m": tx, "ty_m": ty}}
         if self.ref.tau is not None:
-            tau_rmse = np.sqrt(self._sq_tau / max(self._n, 1))
-            out["torque_rmse"] = {j: float(e) for j, e in zip(JOINTS, tau_rmse)}
+            out["torque_rmse"] = dict(zip(JOINTS, np.sqrt(self._sq_tau / n).tolist()))
         return out
 
     # --- Gymnasium API -------------------------------------------------------------------

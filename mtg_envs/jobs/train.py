@@ -77,11 +77,12 @@ project). The weights are not a time series of the data; no data are here."""
 
 
 def _data_credit(env_id: str) -> str:
-    from ..envs import env_kinds
+    """The credit of the example data an env's reference motion comes from (its class's
+    ``dataset``), or ''."""
+    from ..envs import env_dataset
 
-    if env_kinds(env_id)[0] != "gait":
-        return ""
-    return RUN_DATA_CREDIT if "GaitRun" in env_id else GAIT_DATA_CREDIT
+    return {"subject01": GAIT_DATA_CREDIT, "subject02-running": RUN_DATA_CREDIT}.get(
+        env_dataset(env_id), "")
 
 
 def export_policy(run_dir, dest):

@@ -54,7 +54,7 @@ from ..dynamics.trial_id import (check_in_joint_ranges, dof_order, in_model_coor
                                  with_inverse_dynamics)
 from ..models.osim_to_mjcf import R_WORLD
 from ..models.planar import PELVIS, TABLE_JOINTS  # noqa: F401  (the HAT's names, once)
-from ..mtg import HAT2D, MTGOptions, activations_for, expand, joint_torques
+from ..mtg import HAT2D, MTGOptions, activations_for, joint_torques
 from . import checks
 from .transcription import SCHEMES, Problem, solve
 

@@ -19,7 +19,7 @@ from .commands._common import UserError  # noqa: F401  (mtg_envs.cli.UserError)
 #: The commands, in the order --help lists them (module mtg_envs.commands.<name with _>).
 COMMANDS = ("demo", "reproduce", "bench", "render", "train", "export-policy", "evaluate",
             "convergence", "gait-id", "fit-mtg", "track-contact", "predict-gait",
-            "control-gait", "convert-osim", "data")
+            "control-gait", "convert-osim", "data", "plugin")
 
 
 def main(argv=None) -> int:

@@ -31,9 +31,15 @@ import struct
 import subprocess
 import sys
 import tempfile
+from typing import TYPE_CHECKING
 
-import casadi as ca
 import numpy as np
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+# CasADi is imported where code is generated: the plugin's entry point, run by every
+# `import mujoco`, only checks and loads a cached library
 
 
 class NativeUnavailable(RuntimeError):
@@ -45,36 +51,72 @@ def _cache_dir():
     return os.path.join(root, "mtg_envs", "native")
 
 
-def compile_function(fun: ca.Function) -> str:
-    """Path of a shared library holding ``fun`` as C (built and cached on first use)."""
+def compiler() -> list[str]:
+    """The C compiler command (``$CC``, which may carry flags, else ``cc``/``gcc``)."""
     cc = os.environ.get("CC", "").strip()
-    compiler = shlex.split(cc) if cc else [c for c in (shutil.which("cc") or
-                                                        shutil.which("gcc"),) if c]
-    if not compiler or not shutil.which(compiler[0]):
+    command = shlex.split(cc) if cc else [c for c in (shutil.which("cc") or
+                                                       shutil.which("gcc"),) if c]
+    if not command or not shutil.which(command[0]):
         raise NativeUnavailable(f"no C compiler found ({'CC=' + cc if cc else 'cc, gcc'}); "
                                 "set CC")
-    with tempfile.TemporaryDirectory() as tmp:
-        gen = ca.CodeGenerator(f"{fun.name()}.c", {"with_header": False, "casadi_int": "long long int"})
-        gen.add(fun)
-        gen.generate(tmp + os.sep)
-        src = os.path.join(tmp, f"{fun.name()}.c")
-        with open(src, "rb") as f:
-            digest = hashlib.sha256(f.read()).hexdigest()[:20]
-        cache = _cache_dir()
-        lib = os.path.join(cache, f"{fun.name()}_{digest}.so")
-        if cached_library_is_valid(lib):
-            return lib
-        os.makedirs(cache, exist_ok=True)
-        out = os.path.join(tmp, "lib.so")
-        proc = subprocess.run([*compiler, "-O2", "-shared", "-fPIC", "-o", out, src],
-                              capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise NativeUnavailable(f"compiling {fun.name()} failed: {proc.stderr[-500:]}")
-        _check_build(fun, out, " ".join(compiler))
-        with open(out, "rb") as f:
-            _atomic_write(lib, f.read(), cache)
-        _atomic_write(lib + ".sha256", _sha256(lib).encode(), cache)
+    return command
+
+
+def build_library(lib: str, sources: dict, flags=(), check=None) -> str:
+    """Compile the C ``sources`` (file name -> text) into the shared library ``lib``.
+
+    Returns ``lib`` at once if a valid build is cached there. Otherwise the files are
+    compiled in a temporary folder (``.c`` files compiled, the others, e.g. headers, only
+    written; ``flags`` appended), ``check(path)`` may raise :class:`NativeUnavailable` on
+    the fresh build (nothing is cached then), and the library and its checksum are
+    written atomically (module docstring).
+    """
+    if cached_library_is_valid(lib):
         return lib
+    command = compiler()
+    folder = os.path.dirname(lib)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, text in sources.items():
+            with open(os.path.join(tmp, name), "w") as f:
+                f.write(text)
+        out = os.path.join(tmp, "lib.so")
+        c_files = [os.path.join(tmp, n) for n in sources if n.endswith(".c")]
+        proc = subprocess.run([*command, "-O2", "-shared", "-fPIC", "-I", tmp, "-o", out,
+                               *c_files, *flags], capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise NativeUnavailable(f"compiling {os.path.basename(lib)} failed: "
+                                    f"{proc.stderr[-500:]}")
+        if check is not None:
+            check(out, " ".join(command))
+        os.makedirs(folder, exist_ok=True)
+        with open(out, "rb") as f:
+            _atomic_write(lib, f.read(), folder)
+        _atomic_write(lib + ".sha256", _sha256(lib).encode(), folder)
+    return lib
+
+
+def generate_c(funs, name: str) -> str:
+    """CasADi's C code of ``funs`` (one file, ``casadi_int`` = ``long long int``)."""
+    import casadi as ca
+
+    with tempfile.TemporaryDirectory() as tmp:
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False,
+                                             "casadi_int": "long long int"})
+        for fun in funs:
+            gen.add(fun)
+        gen.generate(tmp + os.sep)
+        with open(os.path.join(tmp, f"{name}.c")) as f:
+            return f.read()
+
+
+def compile_function(fun: ca.Function) -> str:
+    """Path of a shared library holding ``fun`` as C (built and cached on first use)."""
+    compiler()  # no compiler: say so before generating code
+    source = generate_c([fun], fun.name())
+    digest = hashlib.sha256(source.encode()).hexdigest()[:20]
+    lib = os.path.join(_cache_dir(), f"{fun.name()}_{digest}.so")
+    return build_library(lib, {f"{fun.name()}.c": source},
+                         check=lambda out, command: _check_build(fun, out, command))
 
 
 def _sha256(path) -> str:
@@ -153,6 +195,8 @@ print(json.dumps({"status": status, "outputs": [list(o)[:n] for o, n in zip(outs
 def _check_build(fun: ca.Function, lib: str, compiler: str) -> None:
     """Load a freshly built library in a child process and compare one evaluation with
     CasADi's own; raise :class:`NativeUnavailable` (nothing is cached) if it differs."""
+    import casadi as ca
+
     rng = np.random.default_rng(0)
     inputs = [rng.uniform(0.1, 0.9, fun.nnz_in(i)) for i in range(fun.n_in())]
     expected = [np.asarray(ca.DM(v)).ravel() for v in

@@ -37,10 +37,12 @@ def _worst(result):
 @pytest.mark.parametrize("contact, rms_limit, peak_limit", [(False, 0.25, 1.3),
                                                             (True, 1.0, 1.4)],
                          ids=["free-floating", "contact-gravity"])
+@pytest.mark.parametrize("backend", ["auto", "plugin"])
 def test_gait_mtg_converges_at_the_default_timestep(subject01, contact, rms_limit,
-                                                    peak_limit):
+                                                    peak_limit, backend):
+    """Also with the MuJoCo plugin (``mtg_backend="plugin"``): the same scheme in C."""
     result = timestep_convergence(GAIT, timesteps=(0.002, 0.0005), contact=contact,
-                                  env_kwargs=GAIT_NO_TERMINATION)
+                                  env_kwargs={**GAIT_NO_TERMINATION, "mtg_backend": backend})
     rms, peak, rms_fine = _worst(result)
     assert rms < rms_limit, "\n".join(result.table())
     assert peak < peak_limit, "\n".join(result.table())

@@ -26,7 +26,6 @@ import hashlib
 import os
 import sys
 import tempfile
-import urllib.request
 
 ENV_VAR = "MTG_ENVS_DATA"
 COMMIT = "20a888b9655e73fb84963d6e03eee3752cf6074b"
@@ -212,6 +211,7 @@ def _remove_stale_temporaries(dest, name):
 def _download(url, fd, name, digest, size):
     """Write ``url`` to the open file ``fd``, reading at most ``size + 1`` bytes."""
     import urllib.error
+    import urllib.request
 
     h = hashlib.sha256()
     got = 0

@@ -46,6 +46,9 @@ def _headless_gl(render_mode) -> None:
         os.environ["MUJOCO_GL"] = "egl"
 
 
+#: The MTG evaluators (``mtg_backend=``).
+MTG_BACKENDS = ("auto", "native", "numpy", "plugin")
+
 #: MuJoCo's warnings of a diverged state (it then resets the data to the reference pose).
 _INSTABILITY_WARNINGS = [int(mujoco.mjtWarning.mjWARN_BADQPOS),
                          int(mujoco.mjtWarning.mjWARN_BADQVEL),
@@ -63,8 +66,10 @@ class MTGMujocoEnv(MujocoEnv):
         mtg_options: passive element / damping / fV smoothing switches.
         activation_dynamics: if True, the MTG part of the action is an excitation that
             drives the activations through :func:`~mtg_envs.mtg.activation_rate`.
-        mtg_backend: MTG evaluator, ``"auto"``, ``"native"`` or ``"numpy"``
-            (:class:`~mtg_envs.actuation.MTGActuation`).
+        mtg_backend: MTG evaluator: ``"auto"``, ``"native"`` or ``"numpy"``
+            (:class:`~mtg_envs.actuation.MTGActuation`, called before every physics step),
+            or ``"plugin"``: the MJCF's MTG motors replaced by the ``mtg_envs.mtg`` MuJoCo
+            actuator plugin (:mod:`mtg_envs.plugin`), computed inside ``mj_step``.
         contact: ``None`` (the model's geoms as MuJoCo sees them), ``"smooth"`` or
             ``"mujoco"`` (see the module docstring; models with contact spheres).
         mtg_implicit: integrate the MTGs' velocity dependence implicitly (default; see
@@ -85,17 +90,31 @@ class MTGMujocoEnv(MujocoEnv):
                                       or value < 1):
                 raise ValueError(f"{key} must be a positive integer (pixels), got {value!r}")
         _headless_gl(kwargs.get("render_mode"))
+        if mtg_backend not in MTG_BACKENDS:
+            raise ValueError(f"mtg_backend must be one of {MTG_BACKENDS}, got {mtg_backend!r}")
         self._mtgs = mtgs
+        self._plugin = None
+        if mtgs is not None and mtg_backend == "plugin":
+            self._plugin = dict(mtgs=mtgs, options=mtg_options, implicit=mtg_implicit,
+                                activation_dynamics=activation_dynamics)
         MujocoEnv.__init__(self, xml_file, int(frame_skip), observation_space, **kwargs)
         self.actuation = None
-        if mtgs is not None:
+        if self._plugin is not None:
+            from ..plugin.actuation import PluginActuation
+
+            self.actuation = PluginActuation(self.model, **self._plugin)
+        elif mtgs is not None:
             self.actuation = MTGActuation(self.model, mtgs, mtg_options,
                                           activation_dynamics=activation_dynamics,
                                           backend=mtg_backend, implicit=mtg_implicit)
+        if self.actuation is not None:
             self.actuation.bind(self.data)
         self.n_mtg = 0 if self.actuation is None else self.actuation.n
         self.contact = self._bind_contact(contact, mtg_backend)
         self.metadata = {**self.metadata, "render_fps": int(np.round(1.0 / self.dt))}
+        # nothing to do in Python between physics steps: one mj_step call per env step
+        self._whole_steps = (self.contact is None and self._plugin is not None
+                             and type(self)._after_substep is MTGMujocoEnv._after_substep)
         self._episode_state = "not reset"  # then "running" or "terminated"
         self._unstable = False
 
@@ -113,6 +132,16 @@ class MTGMujocoEnv(MujocoEnv):
         act = ContactActuation(self.model, "casadi" if mtg_backend == "numpy" else "auto")
         act.bind(self.data)
         return act
+
+    def _initialize_simulation(self):
+        if self._plugin is None:
+            return super()._initialize_simulation()
+        from ..plugin.actuation import plugin_model
+
+        model = plugin_model(self.fullpath, **self._plugin)
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
+        return model, mujoco.MjData(model)
 
     def reset(self, *, seed=None, options=None):
         self._unstable = False
@@ -185,17 +214,19 @@ class MTGMujocoEnv(MujocoEnv):
         """
         model, data, actuation, contact = self.model, self.data, self.actuation, self.contact
         data.ctrl[direct_ids] = direct_ctrl
-        tau_mtg = None
         if actuation is not None:
             actuation.set_excitation(excitation)
         unstable = self._instability_count()
-        for _ in range(self.frame_skip):
-            if actuation is not None:
-                tau_mtg = actuation.apply()
-            if contact is not None:
-                contact.apply()
-            mujoco.mj_step(model, data)
-            self._after_substep(tau_mtg)
+        if self._whole_steps:
+            mujoco.mj_step(model, data, nstep=self.frame_skip)
+        else:
+            for _ in range(self.frame_skip):
+                if actuation is not None:
+                    actuation.apply()
+                if contact is not None:
+                    contact.apply()
+                mujoco.mj_step(model, data)
+                self._after_substep(None if actuation is None else actuation.torque)
         # MuJoCo found a NaN/huge qpos, qvel or qacc and reset the state to the model's
         # reference pose, silently but for a warning: the step diverged (checked once per
         # env step; what the sub-steps after the reset did is discarded with the step)

@@ -170,7 +170,7 @@ def run_reproduction(out_dir="out/reproduce", quick=False, fraction=0.8,
     best = min(converged or costs, key=lambda c: runs[f"MTG/{c}"].mean_tau_rmse)
     results["chosen_cost_function"] = best
     results["chosen_cost_function_reason"] = (
-        f"lowest mean torque RMSE among the converged cost functions: " + ", ".join(
+        "lowest mean torque RMSE among the converged cost functions: " + ", ".join(
             f"{c} {runs[f'MTG/{c}'].mean_tau_rmse:.2f} N m" for c in costs))
     final = f"MTG/{best}"
     if not quick:

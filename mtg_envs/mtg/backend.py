@@ -1,7 +1,7 @@
 """Backend switch: one function body for numpy arrays and CasADi symbols.
 
 The MTG equations in :mod:`mtg_envs.mtg.curves` are written against the tiny
-namespace below (``exp``, ``sqrt``, ``tanh``, ``where``, ``fmin``, ``fmax``, ``take`` to gather
+namespace below (``exp``, ``expm1``, ``sqrt``, ``tanh``, ``where``, ``fmin``, ``fmax``, ``take`` to gather
 vector elements by index along the last axis, ``concat`` to join vectors, and
 ``directional_derivative``, see :func:`_numpy_directional_derivative`). Which one is
 used follows the arguments: any CasADi ``SX``/``MX``/``DM`` selects CasADi,
@@ -45,6 +45,7 @@ def _numpy_directional_derivative(f, x):
 NUMPY = SimpleNamespace(
     name="numpy",
     exp=np.exp,
+    expm1=np.expm1,
     sqrt=np.sqrt,
     tanh=np.tanh,
     where=np.where,
@@ -65,6 +66,7 @@ if _ca is not None:
     CASADI = SimpleNamespace(
         name="casadi",
         exp=_ca.exp,
+        expm1=_ca.expm1,
         sqrt=_ca.sqrt,
         tanh=_ca.tanh,
         where=_ca.if_else,

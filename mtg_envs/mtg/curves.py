@@ -14,7 +14,6 @@ Conventions
 
 from __future__ import annotations
 
-import numpy as np
 
 from .backend import backend_of
 
@@ -106,9 +105,8 @@ def passive_torque_angle(stretch, kpe, eps0, eps: float = SMOOTH_EPS):
     Below slack the curve would be slightly negative; a muscle cannot push, so it is
     clipped with :func:`smooth_max0`.
     """
-    b = backend_of(stretch)
-    # kpe is a numeric parameter (never symbolic): its normaliser is a constant.
-    return smooth_max0((b.exp(kpe * stretch / eps0) - 1.0) / np.expm1(kpe), eps)
+    b = backend_of(stretch, kpe)  # kpe is symbolic in the plugin's per-MTG function
+    return smooth_max0((b.exp(kpe * stretch / eps0) - 1.0) / b.expm1(kpe), eps)
 
 
 def activation_rate(u, a, tau_act, tau_deact):

@@ -1,0 +1,294 @@
+/* mtg_envs.mtg: a muscle torque generator (MTG) as a MuJoCo actuator plugin.
+ *
+ * One plugin actuator is one MTG (a flexor or an extensor) on a hinge or slide joint
+ * (joint transmission, gear 1). Its ctrl is the MTG's excitation in [0, 1]; with
+ * actdim="1" its act is the activation, driven by first-order activation dynamics,
+ * with actdim="0" (default) the activation is the ctrl itself.
+ *
+ * The equations are not written here: mtg_torque, mtg_torque_smooth and
+ * mtg_activation_rate are CasADi's C code generation of mtg_envs.plugin.functions
+ * (the library's one MTG implementation), compiled together with this file by
+ * mtg_envs.plugin.build, which also writes mtg_plugin_config.h (attribute names,
+ * defaults, parameter layout and work sizes, taken from the Python tables).
+ *
+ * Implicit velocity treatment: the MTG torque is linearised in the joint velocity,
+ * tau(qdot) ~ tau_k + s (qdot - qdot_k) with s = min(dtau/dqdot, 0). The plugin's own
+ * force is the intercept tau_k - s qdot_k; its damper, a
+ * <general gaintype="affine" gainprm="0 0 -1"/> actuator on the same joint whose force
+ * is -ctrl * qdot, gets ctrl = -s (and its force, computed by MuJoCo before the
+ * plugins, is rewritten with that ctrl). The forces add up to tau_k exactly, and
+ * MuJoCo's implicit/implicitfast integrators take the damper's velocity derivative
+ * into the step: the same scheme as mtg_envs.actuation.MTGActuation. damper="none"
+ * writes the plain torque (explicit).
+ *
+ * All state lives in mjData (plugin_data, ctrl, act), so one mjModel serves many
+ * mjData in threads (mujoco.rollout). */
+
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <mujoco/mujoco.h>
+
+#include "mtg_plugin_config.h"
+
+typedef struct {
+  int actuator;     /* the MTG's actuator id */
+  int damper;       /* its damper's actuator id, or -1 (explicit) */
+  int qpos, dof;    /* joint addresses */
+  int ctrl, act;    /* ctrl address; act address or -1 (activation = ctrl) */
+  int smooth;       /* C2-blended force-velocity curve */
+  int limited;      /* clamp the excitation to ctrlrange */
+  mjtNum lo, hi;    /* ctrlrange */
+  mjtNum tau_act, tau_deact;
+  casadi_real p[MTG_NPARAM];
+} mtg_instance;
+
+/* --- configuration ------------------------------------------------------------------ */
+
+/* the last configuration error of this thread (MuJoCo reports only "init failed") */
+static _Thread_local char last_error[1024];
+
+const char* mtg_envs_plugin_last_error(void) { return last_error; }
+
+static const char* config(const mjModel* m, int instance, const char* key) {
+  const char* value = mj_getPluginConfig(m, instance, key);
+  return (value && value[0]) ? value : NULL;
+}
+
+/* a finite number, the whole string */
+static int parse_number(const char* text, mjtNum* out) {
+  char* end;
+  errno = 0;
+  double x = strtod(text, &end);
+  while (*end == ' ') end++;
+  if (end == text || *end || errno || !isfinite(x)) return 1;
+  *out = x;
+  return 0;
+}
+
+#define FAIL(...) do { snprintf(err, nerr, __VA_ARGS__); return 1; } while (0)
+
+static int joint_actuator(const mjModel* m, int a, int joint) {
+  return m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2*a] == joint;
+}
+
+static int configure(const mjModel* m, int instance, mtg_instance* s, char* err, int nerr) {
+  s->actuator = -1;
+  for (int i = 0; i < m->nactuator; i++) {
+    if (m->actuator_plugin[i] == instance) {
+      if (s->actuator >= 0) FAIL("plugin instance %d drives two actuators; an MTG is one "
+                                 "actuator (give each its own <plugin> element)", instance);
+      s->actuator = i;
+    }
+  }
+  if (s->actuator < 0) FAIL("plugin instance %d drives no actuator; declare it as "
+                            "<actuator><plugin plugin=\"mtg_envs.mtg\" joint=...>", instance);
+  int a = s->actuator;
+  const char* name = mj_id2name(m, mjOBJ_ACTUATOR, a);
+  if (!name) name = "(unnamed)";
+  if (m->actuator_trntype[a] != mjTRN_JOINT)
+    FAIL("actuator %s: an MTG needs a joint transmission (joint=\"...\")", name);
+  int joint = m->actuator_trnid[2*a];
+  if (m->jnt_type[joint] != mjJNT_HINGE && m->jnt_type[joint] != mjJNT_SLIDE)
+    FAIL("actuator %s: joint %s must be a hinge or slide joint", name,
+         mj_id2name(m, mjOBJ_JOINT, joint));
+  if (m->actuator_gear[6*m->actuator_outadr[a]] != 1)
+    FAIL("actuator %s: gear must be 1 (the MTG torque is in N m about the joint)", name);
+  s->qpos = m->jnt_qposadr[joint];
+  s->dof = m->jnt_dofadr[joint];
+  s->ctrl = m->actuator_ctrladr[a];
+  if (m->actuator_actnum[a] > 1)
+    FAIL("actuator %s: actdim must be 0 (activation = ctrl) or 1 (activation dynamics), "
+         "got %d", name, m->actuator_actnum[a]);
+  s->act = m->actuator_actnum[a] == 1 ? m->actuator_actadr[a] : -1;
+  s->limited = m->actuator_ctrllimited[a];
+  s->lo = m->actuator_ctrlrange[2*a];
+  s->hi = m->actuator_ctrlrange[2*a+1];
+
+  /* numeric parameters: required ones, defaults from the Python tables */
+  for (int k = 0; k < MTG_NNUMERIC; k++) {
+    const char* text = config(m, instance, MTG_NUMERIC[k].key);
+    mjtNum x = MTG_NUMERIC[k].fallback;
+    if (!text && MTG_NUMERIC[k].required)
+      FAIL("actuator %s: config \"%s\" is missing (%s)", name, MTG_NUMERIC[k].key,
+           MTG_NUMERIC[k].doc);
+    if (text && parse_number(text, &x))
+      FAIL("actuator %s: config \"%s\" must be a finite number, got \"%s\"", name,
+           MTG_NUMERIC[k].key, text);
+    if (MTG_NUMERIC[k].index >= 0) s->p[MTG_NUMERIC[k].index] = x;
+    else if (!strcmp(MTG_NUMERIC[k].key, "tau_act")) s->tau_act = x;
+    else if (!strcmp(MTG_NUMERIC[k].key, "tau_deact")) s->tau_deact = x;
+  }
+  if (!(s->p[MTG_P_TAU0] > 0 && s->p[MTG_P_QDOT_MAX] > 0))
+    FAIL("actuator %s: tau0 and qdot_max must be positive", name);
+  if (!(s->p[MTG_P_P] < 0 && s->p[MTG_P_K] > 0))
+    FAIL("actuator %s: fA must be a concave parabola (p < 0, k > 0)", name);
+  if (!(s->tau_act > 0 && s->tau_deact > 0))
+    FAIL("actuator %s: tau_act and tau_deact must be positive (s)", name);
+  if (!(s->p[MTG_P_EPS0] > 0))
+    FAIL("actuator %s: eps0 must be positive (rad)", name);
+
+  const char* sign = config(m, instance, "flexion_sign");
+  mjtNum flexion = 1;
+  if (sign && (parse_number(sign, &flexion) || (flexion != 1 && flexion != -1)))
+    FAIL("actuator %s: flexion_sign must be 1 or -1 (theta = flexion_sign * q), got \"%s\"",
+         name, sign);
+  s->p[MTG_P_FLEXION_SIGN] = flexion;
+
+  const char* direction = config(m, instance, "direction");
+  if (!direction || (strcmp(direction, "flexor") && strcmp(direction, "extensor")))
+    FAIL("actuator %s: config \"direction\" must be \"flexor\" or \"extensor\", got \"%s\"",
+         name, direction ? direction : "");
+  s->p[MTG_P_DIRECTION] = strcmp(direction, "flexor") ? -1 : 1;
+
+  /* the passive element is there when its slack angle l0 is given */
+  s->p[MTG_P_HAS_PE] = config(m, instance, "l0") ? 1 : 0;
+
+  const char* smooth = config(m, instance, "smooth_fv");
+  if (smooth && strcmp(smooth, "true") && strcmp(smooth, "false"))
+    FAIL("actuator %s: smooth_fv must be \"true\" or \"false\", got \"%s\"", name, smooth);
+  s->smooth = smooth && !strcmp(smooth, "true");
+
+  /* the damper of the implicit velocity treatment */
+  const char* damper = config(m, instance, "damper");
+  char fallback[512];
+  if (!damper) {
+    snprintf(fallback, sizeof fallback, "%s_damper", name);
+    damper = fallback;
+  }
+  s->damper = -1;
+  if (strcmp(damper, "none")) {
+    int d = mj_name2id(m, mjOBJ_ACTUATOR, damper);
+    if (d < 0)
+      FAIL("actuator %s: no damper actuator \"%s\"; add <general name=\"%s\" joint=\"%s\" "
+           "gaintype=\"affine\" gainprm=\"0 0 -1\"/> for the implicit velocity treatment, "
+           "or config damper=\"none\" (explicit: unstable at millisecond steps with stiff "
+           "MTGs)", name, damper, damper, mj_id2name(m, mjOBJ_JOINT, joint));
+    const mjtNum* g = m->actuator_gainprm + mjNGAIN*d;
+    if (!joint_actuator(m, d, joint) || m->actuator_gaintype[d] != mjGAIN_AFFINE
+        || g[0] != 0 || g[1] != 0 || g[2] != -1 || m->actuator_biastype[d] != mjBIAS_NONE
+        || m->actuator_dyntype[d] != mjDYN_NONE || m->actuator_ctrllimited[d]
+        || m->actuator_forcelimited[d] || m->actuator_gear[6*m->actuator_outadr[d]] != 1)
+      FAIL("actuator %s: its damper \"%s\" must be <general joint=\"%s\" gaintype=\"affine\" "
+           "gainprm=\"0 0 -1\" ctrllimited=\"false\"/> (force -ctrl * qdot)", name, damper,
+           mj_id2name(m, mjOBJ_JOINT, joint));
+    for (int i = 0; i < m->nactuator; i++) {  /* one damper per MTG */
+      if (i == a || m->actuator_plugin[i] < 0) continue;
+      const char* other = config(m, m->actuator_plugin[i], "damper");
+      char other_default[512];
+      if (!other) {
+        const char* n = mj_id2name(m, mjOBJ_ACTUATOR, i);
+        snprintf(other_default, sizeof other_default, "%s_damper", n ? n : "");
+        other = other_default;
+      }
+      if (!strcmp(other, damper))
+        FAIL("actuator %s: damper \"%s\" is also another MTG's; each MTG needs its own",
+             name, damper);
+    }
+    int integrator = m->opt.integrator;
+    if (integrator != mjINT_IMPLICIT && integrator != mjINT_IMPLICITFAST)
+      FAIL("actuator %s: the damper's implicit velocity treatment needs "
+           "<option integrator=\"implicitfast\"/> (or \"implicit\"); with another "
+           "integrator set config damper=\"none\"", name);
+    s->damper = d;
+  }
+  return 0;
+}
+
+/* --- callbacks ------------------------------------------------------------------------ */
+
+static int nstate(const mjModel* m, int instance) { return 0; }
+
+static int init(const mjModel* m, mjData* d, int instance) {
+  mtg_instance* s = (mtg_instance*) calloc(1, sizeof(mtg_instance));
+  char err[1024];
+  if (!s) {
+    mju_warning("mtg_envs.mtg: out of memory");
+    return -1;
+  }
+  if (configure(m, instance, s, err, sizeof err)) {
+    snprintf(last_error, sizeof last_error, "%s", err);
+    mju_warning("mtg_envs.mtg: %s", err);
+    free(s);
+    return -1;
+  }
+  d->plugin_data[instance] = (uintptr_t) s;
+  return 0;
+}
+
+static void destroy(mjData* d, int instance) {
+  free((void*) d->plugin_data[instance]);
+  d->plugin_data[instance] = 0;
+}
+
+static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance) {
+  mtg_instance* s = (mtg_instance*) malloc(sizeof(mtg_instance));
+  if (!s) {
+    mju_error("mtg_envs.mtg: out of memory copying mjData");
+    return;
+  }
+  memcpy(s, (const void*) src->plugin_data[instance], sizeof(mtg_instance));
+  dest->plugin_data[instance] = (uintptr_t) s;
+}
+
+static void reset(const mjModel* m, mjtNum* state, void* data, int instance) {}
+
+static mjtNum excitation(const mtg_instance* s, const mjData* d) {
+  mjtNum u = d->ctrl[s->ctrl];
+  if (s->limited) u = u < s->lo ? s->lo : (u > s->hi ? s->hi : u);
+  return u;
+}
+
+static void act_dot(const mjModel* m, mjData* d, int instance) {
+  const mtg_instance* s = (const mtg_instance*) d->plugin_data[instance];
+  if (s->act < 0) return;
+  casadi_real u = excitation(s, d), a = d->act[s->act], rate;
+  casadi_real t_act = s->tau_act, t_deact = s->tau_deact;
+  const casadi_real* arg[MTG_SZ_ARG] = {&u, &a, &t_act, &t_deact};
+  casadi_real* res[MTG_SZ_RES] = {&rate};
+  casadi_int iw[MTG_SZ_IW];
+  casadi_real w[MTG_SZ_W];
+  mtg_activation_rate(arg, res, iw, w, 0);
+  d->act_dot[s->act] = rate;
+}
+
+static void compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
+  const mtg_instance* s = (const mtg_instance*) d->plugin_data[instance];
+  casadi_real q = d->qpos[s->qpos], qdot = d->qvel[s->dof];
+  casadi_real a = s->act >= 0 ? d->act[s->act] : excitation(s, d);
+  casadi_real tau, slope;
+  const casadi_real* arg[MTG_SZ_ARG] = {&q, &qdot, &a, s->p};
+  casadi_real* res[MTG_SZ_RES] = {&tau, &slope};
+  casadi_int iw[MTG_SZ_IW];
+  casadi_real w[MTG_SZ_W];
+  (s->smooth ? mtg_torque_smooth : mtg_torque)(arg, res, iw, w, 0);
+  mjtNum* force = d->actuator_force;
+  if (s->damper < 0) {
+    force[m->actuator_outadr[s->actuator]] = tau;
+    return;
+  }
+  force[m->actuator_outadr[s->actuator]] = tau - slope * qdot;
+  d->ctrl[m->actuator_ctrladr[s->damper]] = -slope;
+  force[m->actuator_outadr[s->damper]] = slope * qdot;  /* -ctrl * qdot */
+}
+
+mjPLUGIN_LIB_INIT(mtg_envs_mtg) {
+  mjpPlugin plugin;
+  mjp_defaultPlugin(&plugin);
+  plugin.name = MTG_PLUGIN_NAME;
+  plugin.capabilityflags |= mjPLUGIN_ACTUATOR;
+  plugin.nattribute = MTG_NATTRIBUTE;
+  plugin.attributes = MTG_ATTRIBUTES;
+  plugin.nstate = nstate;
+  plugin.init = init;
+  plugin.destroy = destroy;
+  plugin.copy = copy;
+  plugin.reset = reset;
+  plugin.compute = compute;
+  plugin.actuator_act_dot = act_dot;
+  mjp_registerPlugin(&plugin);
+}

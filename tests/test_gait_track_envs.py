@@ -75,7 +75,7 @@ def test_reward_terms_and_weights():
     assert 0 < terms["pose"] <= 1.0 and terms["effort"] == 0.0
     # the pose term is w exp(-k e) with e the summed squared joint-angle error
     i, k = env.ref.index(env._step_index)
-    dq = env.data.qpos[env._joint_qpos] - env.ref.q[i][env._joint_qpos]
+    dq = env.data.qpos[env.task.joint_qpos] - env.ref.q[i][env.task.joint_qpos]
     assert terms["pose"] == pytest.approx(math.exp(-3.0 * float(dq @ dq)))
     with pytest.raises(ValueError, match="unknown reward term"):
         make(reward_weights={"style": (1, 1)})
@@ -145,8 +145,8 @@ def test_episode_rmse_is_thesis_eq9():
         if name in JOINTS:
             assert info["tracking_rmse_deg"][name] == pytest.approx(math.degrees(rmse[j]))
     pelvis = info["pelvis_rmse"]
-    assert pelvis["tilt_deg"] == pytest.approx(math.degrees(rmse[base._pelvis_qpos[2]]))
-    assert (pelvis["tx_m"], pelvis["ty_m"]) == pytest.approx(tuple(rmse[base._pelvis_qpos[:2]]))
+    assert pelvis["tilt_deg"] == pytest.approx(math.degrees(rmse[base.task.pelvis_qpos[2]]))
+    assert (pelvis["tx_m"], pelvis["ty_m"]) == pytest.approx(tuple(rmse[base.task.pelvis_qpos[:2]]))
     tau_rmse = np.sqrt(np.mean(np.square(tau_errs), axis=0))
     for k, joint in enumerate(JOINTS):
         assert info["torque_rmse"][joint] == pytest.approx(tau_rmse[k])

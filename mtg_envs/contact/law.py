@@ -33,6 +33,11 @@ from dataclasses import asdict, dataclass, fields
 from ..mtg.backend import backend_of
 
 
+#: Parameters that must be positive (the others non-negative).
+POSITIVE = ("stiffness", "dissipation", "transition_velocity", "hertz_smoothing",
+            "hunt_crossley_smoothing")
+
+
 @dataclass(frozen=True)
 class ContactParameters:
     """Parameters of the smooth contact law (Simbody's names; defaults: OpenSim Moco's
@@ -56,8 +61,7 @@ class ContactParameters:
             v = getattr(self, f.name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
                 raise ValueError(f"contact parameter {f.name} must be a finite number, got {v!r}")
-            if v < 0 or (v == 0 and f.name in ("stiffness", "dissipation", "transition_velocity",
-                                               "hertz_smoothing", "hunt_crossley_smoothing")):
+            if v < 0 or (v == 0 and f.name in POSITIVE):
                 raise ValueError(f"contact parameter {f.name} must be "
                                  f"{'positive' if v == 0 else 'non-negative'}, got {v!r}")
 

@@ -72,6 +72,10 @@ class MTGMujocoEnv(MujocoEnv):
             actuator plugin (:mod:`mtg_envs.plugin`), computed inside ``mj_step``.
         contact: ``None`` (the model's geoms as MuJoCo sees them), ``"smooth"`` or
             ``"mujoco"`` (see the module docstring; models with contact spheres).
+        contact_backend: how the smooth contact is applied: ``"auto"``
+            (:class:`~mtg_envs.contact.ContactActuation` before every physics step) or
+            ``"plugin"`` (the ``mtg_envs.contact`` MuJoCo plugin, inside ``mj_step``);
+            default ``"plugin"`` with ``mtg_backend="plugin"``, else ``"auto"``.
         mtg_implicit: integrate the MTGs' velocity dependence implicitly (default; see
             :mod:`mtg_envs.actuation`); ``False`` holds each MTG torque over the physics
             step (explicit: unstable at 2 ms with Table 3's MTGs, for comparisons only).
@@ -81,7 +85,7 @@ class MTGMujocoEnv(MujocoEnv):
     def __init__(self, xml_file, frame_skip, observation_space, *, mtgs: MTGSet | None = None,
                  mtg_options: MTGOptions = MTGOptions(), activation_dynamics: bool = False,
                  mtg_backend: str = "auto", mtg_implicit: bool = True,
-                 contact: str | None = None, **kwargs):
+                 contact: str | None = None, contact_backend: str | None = None, **kwargs):
         if int(frame_skip) != frame_skip or frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
         for key in ("width", "height"):
@@ -92,17 +96,27 @@ class MTGMujocoEnv(MujocoEnv):
         _headless_gl(kwargs.get("render_mode"))
         if mtg_backend not in MTG_BACKENDS:
             raise ValueError(f"mtg_backend must be one of {MTG_BACKENDS}, got {mtg_backend!r}")
+        if contact_backend is None:
+            contact_backend = "plugin" if mtg_backend == "plugin" else "auto"
+        if contact_backend not in ("auto", "plugin"):
+            raise ValueError(f"contact_backend must be 'auto' or 'plugin', got "
+                             f"{contact_backend!r}")
         self._mtgs = mtgs
         self._plugin = None
-        if mtgs is not None and mtg_backend == "plugin":
-            self._plugin = dict(mtgs=mtgs, options=mtg_options, implicit=mtg_implicit,
-                                activation_dynamics=activation_dynamics)
+        self._contact_plugin = contact == "smooth" and contact_backend == "plugin"
+        if (mtgs is not None and mtg_backend == "plugin") or self._contact_plugin:
+            self._plugin = dict(mtgs=mtgs if mtg_backend == "plugin" else None,
+                                options=mtg_options, implicit=mtg_implicit,
+                                activation_dynamics=activation_dynamics,
+                                contact=self._contact_plugin)
         MujocoEnv.__init__(self, xml_file, int(frame_skip), observation_space, **kwargs)
         self.actuation = None
-        if self._plugin is not None:
+        if self._plugin is not None and self._plugin["mtgs"] is not None:
             from ..plugin.actuation import PluginActuation
 
-            self.actuation = PluginActuation(self.model, **self._plugin)
+            self.actuation = PluginActuation(
+                self.model, mtgs, mtg_options, activation_dynamics=activation_dynamics,
+                implicit=mtg_implicit)
         elif mtgs is not None:
             self.actuation = MTGActuation(self.model, mtgs, mtg_options,
                                           activation_dynamics=activation_dynamics,
@@ -113,7 +127,8 @@ class MTGMujocoEnv(MujocoEnv):
         self.contact = self._bind_contact(contact, mtg_backend)
         self.metadata = {**self.metadata, "render_fps": int(np.round(1.0 / self.dt))}
         # nothing to do in Python between physics steps: one mj_step call per env step
-        self._whole_steps = (self.contact is None and self._plugin is not None
+        self._whole_steps = (self.contact is None
+                             and (self.actuation is None or self.actuation.backend == "plugin")
                              and type(self)._after_substep is MTGMujocoEnv._after_substep)
         self._episode_state = "not reset"  # then "running" or "terminated"
         self._unstable = False
@@ -129,6 +144,8 @@ class MTGMujocoEnv(MujocoEnv):
             gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
             if gid >= 0:
                 self.model.geom_contype[gid] = self.model.geom_conaffinity[gid] = 0
+        if self._contact_plugin:
+            return None  # the mtg_envs.contact plugin applies it inside mj_step
         act = ContactActuation(self.model, "casadi" if mtg_backend == "numpy" else "auto")
         act.bind(self.data)
         return act

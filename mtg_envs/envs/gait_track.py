@@ -44,7 +44,6 @@ per joint).
 
 from __future__ import annotations
 
-import math
 
 import mujoco
 import numpy as np
@@ -55,6 +54,7 @@ from ..checks import flag, interval, positive_int, real
 from ..models.planar import JOINTS, PELVIS  # noqa: F401  (the HAT's coordinate names)
 from ..mtg import HAT2D, MTGOptions, MTGSet, load_table
 from .base import MTGMujocoEnv
+from .gait_task import TERMINATIONS, GaitTask, mean_square
 from .reference import CyclicReference
 
 #: Ground contact of the gait envs (``contact=`` kwarg): see the module docstring.
@@ -187,11 +187,17 @@ class _GaitTrackEnv(MTGMujocoEnv):
         self._joint_actuator_joint = np.array(
             [joint_index[m.actuator_trnid[a, 0]] for a in own], dtype=int)
         self._joint_actuator_gear = m.actuator_gear[own, 0].copy()
-        self._joint_qpos = np.array([m.joint(j).qposadr[0] for j in JOINTS])
-        self._pelvis_qpos = np.array([m.joint(j).qposadr[0] for j in PELVIS])
         self._residual_ids = np.array([m.actuator(f"{p}_residual").id for p in PELVIS])
         self._residual_peak = m.actuator_ctrlrange[self._residual_ids, 1].copy()
         self.ref = CyclicReference(self._cycle, m, self.dt, cyclic=self._cyclic)
+        self.task = GaitTask(self.ref, m, reward_weights=self.reward_weights,
+                             effort_weight=self._effort_weight,
+                             assist_weight=self._assist_weight,
+                             reference_steps=self._reference_steps,
+                             height_range=self._height_range, max_tilt=self._max_tilt,
+                             max_pose=self._max_pose, max_tx=self._max_tx,
+                             reset_noise_scale=self._reset_noise_scale)
+        self._no_act = np.zeros((1, 0))
         self.observation_structure = {"skipped_qpos": 1, "qpos": m.nq - 1,
                                       "pelvis_tx_error": 1, "qvel": m.nv,
                                       "activation": n_act, "phase": 2,
@@ -217,15 +223,8 @@ class _GaitTrackEnv(MTGMujocoEnv):
         ``tracking_rmse_deg``: joint -> deg (the 7 joints); ``pelvis_rmse``: ``tilt_deg``,
         ``tx_m``, ``ty_m``; ``torque_rmse`` (with the trial's torques): joint -> N m.
         """
-        n = max(self._n, 1)
-        rmse = np.sqrt(self._sq_q / n)
-        tx, ty, tilt = rmse[self._pelvis_qpos].tolist()
-        out = {"tracking_rmse_deg": dict(zip(JOINTS, np.degrees(rmse[self._joint_qpos])
-                                             .tolist())),
-               "pelvis_rmse": {"tilt_deg": math.degrees(tilt), "tx_m": tx, "ty_m": ty}}
-        if self.ref.tau is not None:
-            out["torque_rmse"] = dict(zip(JOINTS, np.sqrt(self._sq_tau / n).tolist()))
-        return out
+        return self.task.statistics(self._n, self._sq_q,
+                                    self._sq_tau if self.ref.tau is not None else None)
 
     # --- Gymnasium API -------------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
@@ -243,17 +242,8 @@ class _GaitTrackEnv(MTGMujocoEnv):
         return super().reset(seed=seed)
 
     def reset_model(self):
-        phase = self._phase_option
-        if phase is None:
-            phase = self.np_random.uniform(0.0, 1.0)
-        span = self.ref.n if self.ref.cyclic else self.ref.n - 1
-        self._step_index = int(phase * span) % span
-        qpos = self.ref.q_at(self._step_index)
-        qvel = self.ref.qdot[self._step_index].copy()
-        n = self._reset_noise_scale
-        if n > 0:
-            qpos = qpos + self.np_random.uniform(-n, n, size=qpos.shape)
-            qvel = qvel + self.np_random.uniform(-n, n, size=qvel.shape)
+        self._step_index, qpos, qvel = self.task.initial_state(self.np_random,
+                                                               self._phase_option)
         self.set_state(qpos, qvel)
         self._reset_activation()
         self._reset_stats()
@@ -293,17 +283,9 @@ class _GaitTrackEnv(MTGMujocoEnv):
 
     def _get_obs(self):
         d = self.data
-        ph = 2 * math.pi * self.ref.phase(self._step_index)
-        # pelvis_tx itself grows without bound; its error to the reference is observed
-        tx_error = d.qpos[self.ref.tx_index] - self.ref.q_at(self._step_index)[self.ref.tx_index]
-        parts = [d.qpos[1:], (tx_error,), d.qvel]
-        if self.n_mtg:
-            parts.append(self.activation)
-        parts.append((math.sin(ph), math.cos(ph)))
-        # the reference poses without pelvis_tx, so the per-cycle advance does not matter
-        ref_q, frame = self.ref.q, self.ref.frame
-        parts += [ref_q[frame(self._step_index + k), 1:] for k in self._reference_steps]
-        return np.concatenate(parts)
+        act = self.activation[None] if self.n_mtg else self._no_act
+        return self.task.observe(d.qpos[None], d.qvel[None], act,
+                                 np.array([self._step_index]))[0]
 
     def step(self, action):
         self._check_can_step()
@@ -314,38 +296,18 @@ class _GaitTrackEnv(MTGMujocoEnv):
             return self._diverged({"phase": self.ref.phase(self._step_index),
                                    **self.episode_statistics()})
         d = self.data
-        i, cycles = self.ref.index(self._step_index)
-        dq = d.qpos - self.ref.q[i]
-        dq[self.ref.tx_index] -= cycles * self.ref.advance
-        e_pose = float(dq[self._joint_qpos] @ dq[self._joint_qpos])
-        dv = d.qvel[self._joint_dofs] - self.ref.qdot[i][self._joint_dofs]
-        e_vel = float(dv @ dv)
-        dp = dq[self._pelvis_qpos]
-        e_pelvis = float(dp @ dp)
-        df = d.xpos[self.ref.foot_ids] - self.ref.feet[i]
-        df[:, 0] -= cycles * self.ref.advance
-        e_feet = float(np.vdot(df, df))
-        w = self.reward_weights
-        terms = {"pose": w["pose"][0] * math.exp(-w["pose"][1] * e_pose),
-                 "velocity": w["velocity"][0] * math.exp(-w["velocity"][1] * e_vel),
-                 "pelvis": w["pelvis"][0] * math.exp(-w["pelvis"][1] * e_pelvis),
-                 "feet": w["feet"][0] * math.exp(-w["feet"][1] * e_feet),
-                 "effort": -self._effort_weight * effort,
-                 "assist": -self._assist_weight * residual}
-        reward = sum(terms.values())
+        steps = np.array([self._step_index])
+        reward, terms, dq, code = self.task.evaluate(
+            d.qpos[None], d.qvel[None], d.xpos[self.ref.foot_ids][None], steps,
+            np.array([effort]), np.array([residual]))
         # episode statistics (thesis eq. 9)
         self._n += 1
-        self._sq_q += dq * dq
+        self._sq_q += dq[0] * dq[0]
         if self.ref.tau is not None:
-            tau = self._joint_torque()
-            self._sq_tau += (tau - self.ref.tau[i][self._joint_dofs]) ** 2
-        height = float(d.qpos[self._pelvis_qpos[1]])
-        reason = ("pelvis height" if not self._height_range[0] <= height <= self._height_range[1]
-                  else "pelvis tilt" if abs(dp[2]) > self._max_tilt
-                  else "pelvis position" if abs(dp[0]) > self._max_tx
-                  else "pose" if math.sqrt(e_pose / len(JOINTS)) > self._max_pose else None)
+            self._sq_tau += self.task.torque_error_sq(self._joint_torque()[None], steps)[0]
+        reason = TERMINATIONS[int(code[0])]
         terminated = reason is not None
-        info = {f"reward_{k}": v for k, v in terms.items()}
+        info = {f"reward_{k}": float(v[0]) for k, v in terms.items()}
         info["phase"] = self.ref.phase(self._step_index)
         info.update(self.episode_statistics())
         if terminated:
@@ -354,12 +316,12 @@ class _GaitTrackEnv(MTGMujocoEnv):
         self._record_end(terminated or truncated)
         if self.render_mode == "human":
             self.render()
-        return self._observe(), reward, terminated, truncated, info
+        return self._observe(), float(reward[0]), terminated, truncated, info
 
     def _residual_ctrl(self, action_tail):
         if not self._assist:
             return np.zeros(3), 0.0
-        return action_tail * self._residual_peak, float(action_tail @ action_tail) / 3.0
+        return action_tail * self._residual_peak, float(mean_square(action_tail))
 
 
 def _settings(names: dict) -> dict:
@@ -395,8 +357,7 @@ class GaitTrackTorqueEnv(_GaitTrackEnv, utils.EzPickle):
     def _apply(self, action):
         residual, res_effort = self._residual_ctrl(action[7:])
         self._simulate(self._ids, np.concatenate([action[:7] * self.peak_torque, residual]))
-        torques = action[:7]
-        return float(torques @ torques) / 7.0, res_effort
+        return float(mean_square(action[:7])), res_effort
 
     def _joint_torque(self):
         return self._actuated_joint_torque()
@@ -454,8 +415,7 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
         n = self.n_mtg
         residual, res_effort = self._residual_ctrl(action[n:])
         self._simulate(self._residual_ids, residual, action[:n])
-        a = self.activation
-        return float(a @ a) / n, res_effort
+        return float(mean_square(self.activation)), res_effort
 
     def _joint_torque(self):
         tau = self._actuated_joint_torque()

@@ -101,6 +101,12 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
     if "mtg_envs/GaitTrackMTG-v1" in env_ids:
         cases.append(("mtg_envs/GaitTrackMTG-v1 (numpy MTG)", "mtg_envs/GaitTrackMTG-v1",
                       {"mtg_backend": "numpy"}))
+    for env_id in ("mtg_envs/PendulumMTG-v1", "mtg_envs/GaitTrackMTG-v1"):
+        if env_id in env_ids:  # MTGs (and the smooth contact) as MuJoCo plugins
+            cases.append((f"{env_id} (plugin)", env_id, {"mtg_backend": "plugin"}))
+    if "mtg_envs/GaitTrackTorque-v1" in env_ids:
+        cases.append(("mtg_envs/GaitTrackTorque-v1 (plugin contact)",
+                      "mtg_envs/GaitTrackTorque-v1", {"contact_backend": "plugin"}))
     rates = {}
     for r in range(rounds):
         for label, env_id, kwargs in cases:

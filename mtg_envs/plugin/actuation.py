@@ -18,15 +18,18 @@ from ..mtg import MTGOptions, MTGSet
 from .mjcf import plugin_xml
 
 
-def plugin_model(xml_file: str, mtgs: MTGSet, options: MTGOptions, *,
-                 activation_dynamics: bool, implicit: bool = True) -> mujoco.MjModel:
-    """Compile ``xml_file`` (an MTG MJCF) with the plugin's MTG actuators in place of its
-    motors (the plugin library is built and registered first)."""
+def plugin_model(xml_file: str, mtgs: MTGSet | None = None, options: MTGOptions = MTGOptions(),
+                 *, activation_dynamics: bool = False, implicit: bool = True,
+                 contact: bool = False) -> mujoco.MjModel:
+    """Compile ``xml_file`` with the plugins' actuators in place of its MTG motors (with
+    ``mtgs``) and of its contact motors (with ``contact``): see
+    :func:`~mtg_envs.plugin.mjcf.plugin_xml`. The library is built and registered first."""
     from .build import last_error, load
 
     load()
-    xml, assets = plugin_xml(xml_file, mtgs, activation_dynamics=activation_dynamics,
-                             options=options, implicit=implicit)
+    kwargs = {} if mtgs is None else dict(activation_dynamics=activation_dynamics,
+                                          options=options, implicit=implicit)
+    xml, assets = plugin_xml(xml_file, mtgs, contact=contact, **kwargs)
     try:
         return mujoco.MjModel.from_xml_string(xml, assets)
     except ValueError as e:

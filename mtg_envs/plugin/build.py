@@ -1,7 +1,9 @@
-"""Build, cache and load the ``mtg_envs.mtg`` MuJoCo plugin library.
+"""Build, cache and load the library of the ``mtg_envs.mtg`` and ``mtg_envs.contact``
+MuJoCo plugins.
 
-The library is compiled at first use from ``mtg_plugin.c`` (the plugin's MuJoCo side)
-and CasADi's C of :mod:`mtg_envs.plugin.functions` (the equations), against the
+The library is compiled at first use from ``mtg_plugin.c``, ``contact_plugin.c`` and
+``plugin_common.c`` (the plugins' MuJoCo side) and CasADi's C of
+:mod:`mtg_envs.plugin.functions` (the equations), against the
 headers and ``libmujoco`` of the installed ``mujoco`` wheel, with the machinery of
 :mod:`mtg_envs.native` (system C compiler, a child-process check against the numpy MTGs
 before anything is cached, checksummed cache, atomic writes).
@@ -26,12 +28,15 @@ import sys
 from importlib import metadata
 
 PLUGIN_NAME = "mtg_envs.mtg"
+CONTACT_PLUGIN_NAME = "mtg_envs.contact"
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
 _MTG = os.path.join(os.path.dirname(_HERE), "mtg")
 #: The files the library is generated from (their bytes are in its fingerprint).
-_INPUTS = [os.path.join(_HERE, n) for n in ("mtg_plugin.c", "functions.py", "build.py")] + [
-    os.path.join(_MTG, n) for n in ("curves.py", "torque.py", "backend.py", "params.py")]
+_C_FILES = ("mtg_plugin.c", "contact_plugin.c", "plugin_common.c", "plugin_common.h")
+_INPUTS = [os.path.join(_HERE, n) for n in _C_FILES + ("functions.py", "build.py", "mjcf.py")] + [
+    os.path.join(_MTG, n) for n in ("curves.py", "torque.py", "backend.py", "params.py")] + [
+    os.path.join(os.path.dirname(_HERE), "contact", "law.py")]
 _HANDLE = None
 
 
@@ -70,8 +75,9 @@ def config_header(funs) -> str:
     """``mtg_plugin_config.h``: names, defaults, parameter layout, work sizes."""
     from dataclasses import fields
 
+    from ..contact.law import POSITIVE, ContactParameters
     from ..mtg.params import MTGParams, MTGSet
-    from .functions import PARAMS
+    from .functions import CONTACT, PARAMS, contact_params
     from .mjcf import ATTRIBUTES, NUMERIC
 
     defaults = {f.name: f.default for f in fields(MTGParams) + fields(MTGSet)
@@ -82,9 +88,12 @@ def config_header(funs) -> str:
              f'#define MTG_PLUGIN_NAME "{PLUGIN_NAME}"',
              f"#define MTG_NPARAM {len(PARAMS)}"]
     lines += [f"#define MTG_P_{key.upper()} {i}" for i, key in enumerate(PARAMS)]
-    for what in ("arg", "res", "iw", "w"):
-        size = max(max(getattr(f, f"sz_{what}")() for f in funs), 1)
-        lines.append(f"#define MTG_SZ_{what.upper()} {size}")
+    contact = [f for f in funs if f.name() == CONTACT]
+    for prefix, group in (("MTG", [f for f in funs if f.name() != CONTACT]),
+                          ("CONTACT", contact)):
+        for what in ("arg", "res", "iw", "w"):
+            size = max(max(getattr(f, f"sz_{what}")() for f in group), 1)
+            lines.append(f"#define {prefix}_SZ_{what.upper()} {size}")
     for f in funs:
         lines.append(f"int {f.name()}(const casadi_real** arg, casadi_real** res, "
                      "casadi_int* iw, casadi_real* w, int mem);")
@@ -98,7 +107,15 @@ def config_header(funs) -> str:
         index = PARAMS.index(key) if key in PARAMS else -1
         lines.append(f'  {{"{key}", {index}, {int(required)}, '
                      f'{float(defaults.get(key, 0.0))!r}, "{doc}"}},')
-    lines += ["};", f"#define MTG_NNUMERIC {len(NUMERIC)}", ""]
+    lines += ["};", f"#define MTG_NNUMERIC {len(NUMERIC)}"]
+    lines += [f'#define CONTACT_PLUGIN_NAME "{CONTACT_PLUGIN_NAME}"',
+              f"#define CONTACT_NPARAM {len(contact_params())}",
+              "static const struct { const char* key; double fallback; int positive; } "
+              "CONTACT_PARAMS[] = {"]
+    defaults = ContactParameters()
+    lines += [f'  {{"{k}", {float(getattr(defaults, k))!r}, {int(k in POSITIVE)}}},'
+              for k in contact_params()]
+    lines += ["};", ""]
     return "\n".join(lines)
 
 
@@ -119,10 +136,12 @@ def compile_plugin() -> str:
     funs = plugin_functions()
     mujoco_dir = _mujoco_dir()
     libmujoco = _libmujoco(mujoco_dir)
-    with open(os.path.join(_HERE, "mtg_plugin.c")) as f:
-        shell = f.read()
-    sources = {"mtg_plugin.c": shell, "mtg_functions.c": generate_c(funs, "mtg_functions"),
-               "mtg_plugin_config.h": config_header(funs)}
+    sources = {}
+    for name in _C_FILES:
+        with open(os.path.join(_HERE, name)) as f:
+            sources[name] = f.read()
+    sources["mtg_functions.c"] = generate_c(funs, "mtg_functions")
+    sources["mtg_plugin_config.h"] = config_header(funs)
     flags = ["-I", os.path.join(mujoco_dir, "include"), libmujoco,
              f"-Wl,-rpath,{os.path.dirname(libmujoco)}", "-lm"]
     return build_library(lib, sources, flags, check=_check_build)

@@ -1,5 +1,6 @@
-"""The MTG plugin's equations: one MTG's torque, velocity slope and activation rate as
-CasADi functions of its parameters, built from :mod:`mtg_envs.mtg` (no second copy).
+"""The plugins' equations: one MTG's torque, velocity slope and activation rate, and one
+contact sphere's forces, as CasADi functions of their parameters, built from
+:mod:`mtg_envs.mtg` and :mod:`mtg_envs.contact.law` (no second copy).
 
 The plugin's C (:mod:`mtg_envs.plugin.build`) is CasADi's code generation of these
 functions; the simulator's :class:`~mtg_envs.actuation.MTGActuation` and the optimiser
@@ -13,7 +14,8 @@ flexion_sign * q`` is its flexion angle):
   part the plugin hands to its damper for the implicit velocity treatment
   (:mod:`mtg_envs.actuation` explains it);
 * ``mtg_torque_smooth``: the same with the C2-blended force-velocity curve;
-* ``mtg_activation_rate(u, a, tau_act, tau_deact) -> da/dt`` (1/s).
+* ``mtg_activation_rate(u, a, tau_act, tau_deact) -> da/dt`` (1/s);
+* ``contact_law(h, v_x, v_z, radius, p) -> (F_x, F_z, s_x, s_z)``: the smooth contact.
 
 ``p`` holds :data:`PARAMS` in that order: the plugin reads them from the actuator's
 MJCF config attributes of the same names (:mod:`mtg_envs.plugin.mjcf`).
@@ -60,6 +62,36 @@ def _rate_function() -> ca.Function:
 
 
 def plugin_functions() -> list[ca.Function]:
-    """The three functions compiled into the plugin."""
+    """The functions compiled into the plugin library."""
     return [_torque_function(TORQUE, False), _torque_function(TORQUE_SMOOTH, True),
-            _rate_function()]
+            _rate_function(), _contact_function()]
+
+
+#: The smooth contact law's parameters, in the order of ``contact_law``'s ``p`` input
+#: (:class:`~mtg_envs.contact.law.ContactParameters`' fields; the plugin reads them from
+#: the model's ``<numeric name="smooth_contact_<field>">``, as ``read_spheres`` does).
+def contact_params() -> tuple:
+    from dataclasses import fields
+
+    from ..contact.law import ContactParameters
+
+    return tuple(f.name for f in fields(ContactParameters))
+
+
+CONTACT = "contact_law"
+
+
+def _contact_function() -> ca.Function:
+    """``(h, v_x, v_z, radius, p) -> (F_x, F_z, s_x, s_z)`` of one sphere: centre height,
+    its lowest point's velocity (m, m/s, world), forces (N) and their slopes in their
+    own velocities clipped to ``<= 0`` (N s/m), as :func:`mtg_envs.contact.contact_function`."""
+    from ..contact.law import sphere_force
+
+    h, vx, vz, radius = (ca.SX.sym(n) for n in ("h", "vx", "vz", "radius"))
+    names = contact_params()
+    p = ca.SX.sym("p", len(names))
+    fx, fz = sphere_force(h, vx, vz, radius, SimpleNamespace(**{n: p[i] for i, n in
+                                                                enumerate(names)}))
+    sx, sz = ca.fmin(ca.jacobian(fx, vx), 0.0), ca.fmin(ca.jacobian(fz, vz), 0.0)
+    return ca.Function(CONTACT, [h, vx, vz, radius, p], [fx, fz, sx, sz],
+                       ["h", "vx", "vz", "radius", "p"], ["fx", "fz", "sx", "sz"])

@@ -25,7 +25,7 @@ import os
 import xml.etree.ElementTree as ET
 
 from ..mtg import MTGOptions, MTGSet
-from .build import PLUGIN_NAME
+from .build import CONTACT_PLUGIN_NAME, PLUGIN_NAME
 
 #: Numeric config attributes and what they are (required unless a default exists in
 #: :class:`~mtg_envs.mtg.MTGParams` / :class:`~mtg_envs.mtg.MTGSet`; ``l0`` absent: no
@@ -43,8 +43,9 @@ NUMERIC = {
     "tau_act": "activation time constant, s",
     "tau_deact": "deactivation time constant, s",
 }
-#: Every config attribute the plugin accepts (MuJoCo refuses others).
+#: Every config attribute the MTG plugin accepts (MuJoCo refuses others).
 ATTRIBUTES = ("direction", "flexion_sign", *NUMERIC, "smooth_fv", "damper")
+
 
 
 def _num(x: float) -> str:
@@ -89,38 +90,50 @@ def mtg_actuators(mtgs: MTGSet, *, activation_dynamics: bool = False,
     return elements
 
 
-def plugin_xml(xml_file: str, mtgs: MTGSet, **kwargs) -> tuple[str, dict]:
-    """An MTG MJCF (motors ``<joint>_flexor``/``_extensor`` and dampers
-    ``<joint>_mtg_damper``, as :class:`~mtg_envs.actuation.MTGActuation` drives them)
-    rewritten with the plugin's actuators in their place.
+def plugin_xml(xml_file: str, mtgs: MTGSet | None = None, *, contact: bool = False,
+               **kwargs) -> tuple[str, dict]:
+    """An MJCF rewritten with the plugins' actuators in place of the Python-driven ones.
+
+    With ``mtgs``: the MTG motors ``<joint>_flexor``/``_extensor`` and the dampers
+    ``<joint>_mtg_damper`` (as :class:`~mtg_envs.actuation.MTGActuation` drives them)
+    become :func:`mtg_actuators` (``kwargs`` go there). With ``contact``: an instance of
+    the ``mtg_envs.contact`` plugin drives the contact spheres' actuators (the ones
+    :class:`~mtg_envs.contact.ContactActuation` drives from Python; ``contact_plugin.c``).
 
     Returns ``(xml, assets)``: the new top-level MJCF text and the files it includes
-    (name -> bytes), for ``mujoco.MjModel.from_xml_string(xml, assets)``. ``kwargs``
-    go to :func:`mtg_actuators`.
+    (name -> bytes), for ``mujoco.MjModel.from_xml_string(xml, assets)``.
     """
     parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
     root = ET.parse(xml_file, parser).getroot()
-    replaced = set(mtgs.mtg_names) | {f"{j}_mtg_damper" for j in mtgs.joint_names}
+    new_mtgs = mtg_actuators(mtgs, **kwargs) if mtgs is not None else []
+    replaced = set()
+    if mtgs is not None:
+        replaced = set(mtgs.mtg_names) | {f"{j}_mtg_damper" for j in mtgs.joint_names}
     found = set()
     for actuator in root.iter("actuator"):
         children = list(actuator)
-        keep = [c for c in children if c.get("name") not in replaced]
-        found |= {c.get("name") for c in children} & replaced
-        if len(keep) != len(children):
-            first = next(i for i, c in enumerate(children) if c.get("name") in replaced)
-            for c in children:
-                actuator.remove(c)
-            at = sum(1 for c in children[:first] if c.get("name") not in replaced)
-            new = mtg_actuators(mtgs, **kwargs)
-            for c in keep[:at] + new + keep[at:]:
+        for c in children:
+            actuator.remove(c)
+        for c in children:
+            name = c.get("name")
+            if name in replaced:
+                if not found & replaced:  # the MTGs go where the first MTG motor was
+                    for el in new_mtgs:
+                        actuator.append(el)
+                found.add(name)
+            else:
                 actuator.append(c)
-    missing = set(mtgs.mtg_names) - found
+    missing = (set(mtgs.mtg_names) if mtgs is not None else set()) - found
     if missing:
         raise ValueError(f"{xml_file} has no MTG motors {sorted(missing)}: an MTG MJCF "
                          "drives each joint of the table by '<joint>_flexor' and "
                          "'<joint>_extensor'")
     extension = ET.Element("extension")
-    ET.SubElement(extension, "plugin", plugin=PLUGIN_NAME)
+    if mtgs is not None:
+        ET.SubElement(extension, "plugin", plugin=PLUGIN_NAME)
+    if contact:
+        ET.SubElement(ET.SubElement(extension, "plugin", plugin=CONTACT_PLUGIN_NAME),
+                      "instance", name="smooth_contact")
     root.insert(next((i + 1 for i, c in enumerate(root) if c.tag == "include"), 0), extension)
     ET.indent(root, "  ")
     return ET.tostring(root, encoding="unicode"), _included(xml_file)

@@ -24,7 +24,6 @@
  * All state lives in mjData (plugin_data, ctrl, act), so one mjModel serves many
  * mjData in threads (mujoco.rollout). */
 
-#include <errno.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -34,6 +33,7 @@
 #include <mujoco/mujoco.h>
 
 #include "mtg_plugin_config.h"
+#include "plugin_common.h"
 
 typedef struct {
   int actuator;     /* the MTG's actuator id */
@@ -49,45 +49,10 @@ typedef struct {
 
 /* --- configuration ------------------------------------------------------------------ */
 
-/* the last configuration error of this thread (MuJoCo reports only "init failed") */
-static _Thread_local char last_error[1024];
-
-const char* mtg_envs_plugin_last_error(void) { return last_error; }
-
-static const char* config(const mjModel* m, int instance, const char* key) {
-  const char* value = mj_getPluginConfig(m, instance, key);
-  return (value && value[0]) ? value : NULL;
-}
-
-/* a finite number, the whole string */
-static int parse_number(const char* text, mjtNum* out) {
-  char* end;
-  errno = 0;
-  double x = strtod(text, &end);
-  while (*end == ' ') end++;
-  if (end == text || *end || errno || !isfinite(x)) return 1;
-  *out = x;
-  return 0;
-}
-
-#define FAIL(...) do { snprintf(err, nerr, __VA_ARGS__); return 1; } while (0)
-
-static int joint_actuator(const mjModel* m, int a, int joint) {
-  return m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2*a] == joint;
-}
-
-static int configure(const mjModel* m, int instance, mtg_instance* s, char* err, int nerr) {
-  s->actuator = -1;
-  for (int i = 0; i < m->nactuator; i++) {
-    if (m->actuator_plugin[i] == instance) {
-      if (s->actuator >= 0) FAIL("plugin instance %d drives two actuators; an MTG is one "
-                                 "actuator (give each its own <plugin> element)", instance);
-      s->actuator = i;
-    }
-  }
-  if (s->actuator < 0) FAIL("plugin instance %d drives no actuator; declare it as "
-                            "<actuator><plugin plugin=\"mtg_envs.mtg\" joint=...>", instance);
-  int a = s->actuator;
+static int configure(const mjModel* m, int instance, void* state, char* err, int nerr) {
+  mtg_instance* s = (mtg_instance*) state;
+  int a = s->actuator = mtg_envs_own_actuator(m, instance, err, nerr);
+  if (a < 0) return 1;
   const char* name = mj_id2name(m, mjOBJ_ACTUATOR, a);
   if (!name) name = "(unnamed)";
   if (m->actuator_trntype[a] != mjTRN_JOINT)
@@ -111,12 +76,12 @@ static int configure(const mjModel* m, int instance, mtg_instance* s, char* err,
 
   /* numeric parameters: required ones, defaults from the Python tables */
   for (int k = 0; k < MTG_NNUMERIC; k++) {
-    const char* text = config(m, instance, MTG_NUMERIC[k].key);
+    const char* text = mtg_envs_config(m, instance, MTG_NUMERIC[k].key);
     mjtNum x = MTG_NUMERIC[k].fallback;
     if (!text && MTG_NUMERIC[k].required)
       FAIL("actuator %s: config \"%s\" is missing (%s)", name, MTG_NUMERIC[k].key,
            MTG_NUMERIC[k].doc);
-    if (text && parse_number(text, &x))
+    if (text && mtg_envs_parse_number(text, &x))
       FAIL("actuator %s: config \"%s\" must be a finite number, got \"%s\"", name,
            MTG_NUMERIC[k].key, text);
     if (MTG_NUMERIC[k].index >= 0) s->p[MTG_NUMERIC[k].index] = x;
@@ -132,71 +97,30 @@ static int configure(const mjModel* m, int instance, mtg_instance* s, char* err,
   if (!(s->p[MTG_P_EPS0] > 0))
     FAIL("actuator %s: eps0 must be positive (rad)", name);
 
-  const char* sign = config(m, instance, "flexion_sign");
+  const char* sign = mtg_envs_config(m, instance, "flexion_sign");
   mjtNum flexion = 1;
-  if (sign && (parse_number(sign, &flexion) || (flexion != 1 && flexion != -1)))
+  if (sign && (mtg_envs_parse_number(sign, &flexion) || (flexion != 1 && flexion != -1)))
     FAIL("actuator %s: flexion_sign must be 1 or -1 (theta = flexion_sign * q), got \"%s\"",
          name, sign);
   s->p[MTG_P_FLEXION_SIGN] = flexion;
 
-  const char* direction = config(m, instance, "direction");
+  const char* direction = mtg_envs_config(m, instance, "direction");
   if (!direction || (strcmp(direction, "flexor") && strcmp(direction, "extensor")))
     FAIL("actuator %s: config \"direction\" must be \"flexor\" or \"extensor\", got \"%s\"",
          name, direction ? direction : "");
   s->p[MTG_P_DIRECTION] = strcmp(direction, "flexor") ? -1 : 1;
 
   /* the passive element is there when its slack angle l0 is given */
-  s->p[MTG_P_HAS_PE] = config(m, instance, "l0") ? 1 : 0;
+  s->p[MTG_P_HAS_PE] = mtg_envs_config(m, instance, "l0") ? 1 : 0;
 
-  const char* smooth = config(m, instance, "smooth_fv");
+  const char* smooth = mtg_envs_config(m, instance, "smooth_fv");
   if (smooth && strcmp(smooth, "true") && strcmp(smooth, "false"))
     FAIL("actuator %s: smooth_fv must be \"true\" or \"false\", got \"%s\"", name, smooth);
   s->smooth = smooth && !strcmp(smooth, "true");
 
   /* the damper of the implicit velocity treatment */
-  const char* damper = config(m, instance, "damper");
-  char fallback[512];
-  if (!damper) {
-    snprintf(fallback, sizeof fallback, "%s_damper", name);
-    damper = fallback;
-  }
-  s->damper = -1;
-  if (strcmp(damper, "none")) {
-    int d = mj_name2id(m, mjOBJ_ACTUATOR, damper);
-    if (d < 0)
-      FAIL("actuator %s: no damper actuator \"%s\"; add <general name=\"%s\" joint=\"%s\" "
-           "gaintype=\"affine\" gainprm=\"0 0 -1\"/> for the implicit velocity treatment, "
-           "or config damper=\"none\" (explicit: unstable at millisecond steps with stiff "
-           "MTGs)", name, damper, damper, mj_id2name(m, mjOBJ_JOINT, joint));
-    const mjtNum* g = m->actuator_gainprm + mjNGAIN*d;
-    if (!joint_actuator(m, d, joint) || m->actuator_gaintype[d] != mjGAIN_AFFINE
-        || g[0] != 0 || g[1] != 0 || g[2] != -1 || m->actuator_biastype[d] != mjBIAS_NONE
-        || m->actuator_dyntype[d] != mjDYN_NONE || m->actuator_ctrllimited[d]
-        || m->actuator_forcelimited[d] || m->actuator_gear[6*m->actuator_outadr[d]] != 1)
-      FAIL("actuator %s: its damper \"%s\" must be <general joint=\"%s\" gaintype=\"affine\" "
-           "gainprm=\"0 0 -1\" ctrllimited=\"false\"/> (force -ctrl * qdot)", name, damper,
-           mj_id2name(m, mjOBJ_JOINT, joint));
-    for (int i = 0; i < m->nactuator; i++) {  /* one damper per MTG */
-      if (i == a || m->actuator_plugin[i] < 0) continue;
-      const char* other = config(m, m->actuator_plugin[i], "damper");
-      char other_default[512];
-      if (!other) {
-        const char* n = mj_id2name(m, mjOBJ_ACTUATOR, i);
-        snprintf(other_default, sizeof other_default, "%s_damper", n ? n : "");
-        other = other_default;
-      }
-      if (!strcmp(other, damper))
-        FAIL("actuator %s: damper \"%s\" is also another MTG's; each MTG needs its own",
-             name, damper);
-    }
-    int integrator = m->opt.integrator;
-    if (integrator != mjINT_IMPLICIT && integrator != mjINT_IMPLICITFAST)
-      FAIL("actuator %s: the damper's implicit velocity treatment needs "
-           "<option integrator=\"implicitfast\"/> (or \"implicit\"); with another "
-           "integrator set config damper=\"none\"", name);
-    s->damper = d;
-  }
-  return 0;
+  s->damper = mtg_envs_damper(m, instance, a, err, nerr);
+  return s->damper == -2;
 }
 
 /* --- callbacks ------------------------------------------------------------------------ */
@@ -204,35 +128,11 @@ static int configure(const mjModel* m, int instance, mtg_instance* s, char* err,
 static int nstate(const mjModel* m, int instance) { return 0; }
 
 static int init(const mjModel* m, mjData* d, int instance) {
-  mtg_instance* s = (mtg_instance*) calloc(1, sizeof(mtg_instance));
-  char err[1024];
-  if (!s) {
-    mju_warning("mtg_envs.mtg: out of memory");
-    return -1;
-  }
-  if (configure(m, instance, s, err, sizeof err)) {
-    snprintf(last_error, sizeof last_error, "%s", err);
-    mju_warning("mtg_envs.mtg: %s", err);
-    free(s);
-    return -1;
-  }
-  d->plugin_data[instance] = (uintptr_t) s;
-  return 0;
-}
-
-static void destroy(mjData* d, int instance) {
-  free((void*) d->plugin_data[instance]);
-  d->plugin_data[instance] = 0;
+  return mtg_envs_init(m, d, instance, sizeof(mtg_instance), configure);
 }
 
 static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance) {
-  mtg_instance* s = (mtg_instance*) malloc(sizeof(mtg_instance));
-  if (!s) {
-    mju_error("mtg_envs.mtg: out of memory copying mjData");
-    return;
-  }
-  memcpy(s, (const void*) src->plugin_data[instance], sizeof(mtg_instance));
-  dest->plugin_data[instance] = (uintptr_t) s;
+  mtg_envs_copy(dest, src, instance, sizeof(mtg_instance));
 }
 
 static void reset(const mjModel* m, mjtNum* state, void* data, int instance) {}
@@ -285,7 +185,7 @@ mjPLUGIN_LIB_INIT(mtg_envs_mtg) {
   plugin.attributes = MTG_ATTRIBUTES;
   plugin.nstate = nstate;
   plugin.init = init;
-  plugin.destroy = destroy;
+  plugin.destroy = mtg_envs_destroy;
   plugin.copy = copy;
   plugin.reset = reset;
   plugin.compute = compute;

@@ -186,7 +186,10 @@ class _GaitTrackEnv(MTGMujocoEnv):
         self._joint_actuators = np.array(own, dtype=int)
         self._joint_actuator_joint = np.array(
             [joint_index[m.actuator_trnid[a, 0]] for a in own], dtype=int)
-        self._joint_actuator_gear = m.actuator_gear[own, 0].copy()
+        # forces of those actuators -> joint torques (JOINTS order): their gears
+        self._joint_torque_map = np.zeros((len(own), len(JOINTS)))
+        self._joint_torque_map[np.arange(len(own)), self._joint_actuator_joint] = \
+            m.actuator_gear[own, 0]
         self._residual_ids = np.array([m.actuator(f"{p}_residual").id for p in PELVIS])
         self._residual_peak = m.actuator_ctrlrange[self._residual_ids, 1].copy()
         self.ref = CyclicReference(self._cycle, m, self.dt, cyclic=self._cyclic)
@@ -207,9 +210,11 @@ class _GaitTrackEnv(MTGMujocoEnv):
 
     def _actuated_joint_torque(self) -> np.ndarray:
         """Joint torques (N m, JOINTS order) of the joint actuators after the last step."""
-        return np.bincount(self._joint_actuator_joint, minlength=len(JOINTS),
-                           weights=self._joint_actuator_gear
-                           * self.data.actuator_force[self._joint_actuators])
+        return self._actuated_joint_torque_of(self.data.actuator_force[None])[0]
+
+    def _actuated_joint_torque_of(self, force: np.ndarray) -> np.ndarray:
+        """The same for a batch of ``actuator_force`` rows ``(B, nu)``: ``(B, 7)``."""
+        return force[:, self._joint_actuators] @ self._joint_torque_map
 
     # --- episode bookkeeping -----------------------------------------------------------
     def _reset_stats(self):

@@ -135,3 +135,60 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
                "mtg_call_us": mtg_us}
     print(json.dumps(figures))
     return figures
+
+
+def vector_steps_per_second(env_id: str, num_envs: int, seconds: float = 2.0, seed: int = 0,
+                            **kwargs) -> float:
+    """Env steps per second (all envs together) of ``gym.make_vec`` with random actions."""
+    venv = gym.make_vec(env_id, num_envs=num_envs, **kwargs)
+    venv.action_space.seed(seed)
+    actions = [venv.action_space.sample() for _ in range(64)]
+    venv.reset(seed=seed)
+    k = [0]
+
+    def run(n):  # n env steps of the vector env = n / num_envs calls
+        for _ in range(max(n // num_envs, 1)):
+            venv.step(actions[k[0] % 64])
+            k[0] += 1
+
+    rate = _timed(run, seconds)
+    venv.close()
+    return rate
+
+
+def ppo_throughput(env_id: str, vec_env: str, n_envs: int = 16, timesteps: int = 16384,
+                   seed: int = 0) -> dict:
+    """PPO (gait-td-ppo's network and batch sizes per env) env steps per second of wall
+    time, and the share of it spent collecting rollouts (env steps and policy inference)
+    against the gradient updates."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from ..rl.algorithms import algo_kwargs, policy_kwargs
+    from ..rl.config import load_config
+    from ..rl.envs import make_vec_env, normalize
+
+    config = load_config("gait-td-ppo").replace(env_id=env_id, n_envs=n_envs,
+                                                vec_env=vec_env, env_kwargs={})
+    venv = normalize(make_vec_env(config, seed), config)
+    times = {"rollout": 0.0}
+
+    class Clock(BaseCallback):
+        def _on_rollout_start(self):
+            self.t0 = time.perf_counter()
+
+        def _on_rollout_end(self):
+            times["rollout"] += time.perf_counter() - self.t0
+
+        def _on_step(self):
+            return True
+
+    kwargs = {**algo_kwargs(config.algo_kwargs), "n_steps": max(2048 // n_envs, 16)}
+    model = PPO(config.policy, venv, seed=seed, verbose=0, device="cpu",
+                policy_kwargs=policy_kwargs(config.policy_kwargs), **kwargs)
+    t0 = time.perf_counter()
+    model.learn(timesteps, callback=Clock())
+    wall = time.perf_counter() - t0
+    venv.close()
+    return {"steps_per_second": model.num_timesteps / wall,
+            "rollout_share": times["rollout"] / wall, "timesteps": model.num_timesteps}

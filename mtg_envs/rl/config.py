@@ -16,6 +16,8 @@ Keys (TOML, top level unless noted)::
     algo = "PPO"                    # stable-baselines3 / sb3-contrib class name
     total_timesteps = 300000
     n_envs = 8                      # DummyVecEnv (in-process: fastest on 2 cores)
+    vec_env = "batch"               # optional, gait envs: one mujoco.batch.Batch of the
+                                    # n_envs (the plugin backends; rl/vector.py)
     seed = 0                        # default seed (the CLI's --seed overrides)
     normalize_obs = true            # VecNormalize statistics, saved with the model
     normalize_reward = true
@@ -83,6 +85,7 @@ class TrainConfig:
     imitation: dict = field(default_factory=dict)
     eval_tasks: list = field(default_factory=list)
     action_wrapper: str = ""
+    vec_env: str = "dummy"
     path: str = ""
 
     def replace(self, **changes) -> "TrainConfig":
@@ -212,6 +215,12 @@ def parse_config(raw: dict, name: str, path: str = "") -> TrainConfig:
     if raw.get("action_wrapper", "") not in ("", "reciprocal"):
         raise ConfigError(f"{where}: action_wrapper must be \"reciprocal\" or absent, got "
                           f"{raw['action_wrapper']!r}")
+    if raw.get("vec_env", "dummy") not in ("dummy", "batch"):
+        raise ConfigError(f"{where}: vec_env must be \"dummy\" or \"batch\", got "
+                          f"{raw['vec_env']!r}")
+    if raw.get("vec_env") == "batch" and (raw.get("warm_start") or raw.get("action_wrapper")):
+        raise ConfigError(f"{where}: vec_env = \"batch\" takes no warm_start or "
+                          "action_wrapper (they wrap single envs)")
     tasks = raw.get("eval_tasks", [])
     if not (isinstance(tasks, list) and all(isinstance(t, dict) for t in tasks)):
         raise ConfigError(f"{where}: eval_tasks must be a list of tables (reset options)")

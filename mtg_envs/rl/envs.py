@@ -100,10 +100,23 @@ def make_feedforward(config: TrainConfig):
 
 def make_vec_env(config: TrainConfig, seed: int, *, n_envs=None, evaluation=False,
                  feedforward=None):
-    """``n_envs`` (default the config's) seeded environments in a DummyVecEnv."""
+    """``n_envs`` (default the config's) seeded environments in a DummyVecEnv, or with
+    ``vec_env = "batch"`` in one batched vector env (:mod:`mtg_envs.rl.vector`; training
+    only: evaluation always steps single envs)."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     n = config.n_envs if n_envs is None else n_envs
+    if config.vec_env == "batch" and not evaluation:
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        from .vector import BatchVecEnv
+
+        venv = gym.make_vec(config.env_id, num_envs=n, **_env_kwargs(config.env_kwargs))
+        space = venv.single_action_space
+        venv = VecMonitor(BatchVecEnv(venv, rescale=config.rescale_actions
+                                      and _asymmetric(space)))
+        venv.seed(seed)
+        return venv
 
     def factory(rank):
         def make():

@@ -17,6 +17,7 @@ nav:
   - Optimal control: optimal-control.md
   - MTG identification: identification.md
   - Reinforcement learning: rl.md
+  - MuJoCo plugins and batched envs: plugin.md
   - Benchmark: benchmark.md
   - Design: design.md
   - API reference: api.md

@@ -25,11 +25,18 @@ def test_bench_prints_ratios(capsys, subject01):
     from mtg_envs.jobs.bench import run_benchmark
 
     figures = run_benchmark(env_ids=("Walker2d-v5", "mtg_envs/PendulumMTG-v1"), seconds=0.05,
-                            rounds=1, progress=False)
+                            rounds=1, progress=False, vector_envs=2, ppo_steps=64)
     line = capsys.readouterr().out.strip().splitlines()[-1]
     assert json.loads(line) == json.loads(json.dumps(figures))
     assert figures["ratio_to_reference"]["Walker2d-v5"] == 1.0
     assert figures["mtg_call_us"]["native"] > 0 and figures["raw_mj_step_per_second_hat2d"] > 0
+    assert "mtg_envs/PendulumMTG-v1 (plugin)" in figures["steps_per_second"]
+    assert figures["vector_ratio_to_reference"]["Walker2d-v5 x2 sync"] == 1.0
+    assert set(figures["vector_steps_per_second"]) == {
+        "Walker2d-v5 x2 sync", "mtg_envs/GaitTrackMTG-v1 x2 batch",
+        "mtg_envs/GaitTrackTorque-v1 x2 batch"}
+    for run in figures["ppo"].values():
+        assert run["timesteps"] >= 64 and 0 < run["rollout_share"] < 1
 
 
 def test_render_writes_gifs(tmp_path, subject01):

@@ -52,6 +52,12 @@ class GaitTask:
         self.joint_dofs = np.array([model.joint(j).dofadr[0] for j in JOINTS])
         self.pelvis_qpos = np.array([model.joint(j).qposadr[0] for j in PELVIS])
         self.tau_ref = None if ref.tau is None else ref.tau[:, self.joint_dofs]
+        self._qdot_joints = ref.qdot[:, self.joint_dofs]
+        names = ("pose", "velocity", "pelvis", "feet")
+        self._weight = np.array([[reward_weights[k][0]] for k in names])
+        self._kernel = np.array([[reward_weights[k][1]] for k in names])
+        # sqrt(e_pose / 7) > max_pose, without the root
+        self._max_pose_sq = max_pose * max_pose * len(JOINTS)
         # per reference frame: the phase (sin, cos) and the reference poses ahead without
         # pelvis_tx, which depend on the frame alone (the per-cycle advance is in tx)
         frames = np.arange(ref.n)
@@ -115,30 +121,30 @@ class GaitTask:
         """
         ref, w = self.ref, self.weights
         f, cycles = self.frames(steps)
+        shift = cycles * ref.advance
         dq = qpos - ref.q[f]
-        dq[:, ref.tx_index] -= cycles * ref.advance
+        dq[:, ref.tx_index] -= shift
         jq = dq[:, self.joint_qpos]
-        e_pose = np.einsum("bi,bi->b", jq, jq)
-        dv = qvel[:, self.joint_dofs] - ref.qdot[f][:, self.joint_dofs]
+        e_pose = (jq * jq).sum(axis=1)
+        dv = qvel[:, self.joint_dofs] - self._qdot_joints[f]
         dp = dq[:, self.pelvis_qpos]
         df = feet - ref.feet[f]
-        df[:, :, 0] -= (cycles * ref.advance)[:, None]
-        terms = {"pose": w["pose"][0] * np.exp(-w["pose"][1] * e_pose),
-                 "velocity": w["velocity"][0] * np.exp(-w["velocity"][1]
-                                                       * np.einsum("bi,bi->b", dv, dv)),
-                 "pelvis": w["pelvis"][0] * np.exp(-w["pelvis"][1]
-                                                   * np.einsum("bi,bi->b", dp, dp)),
-                 "feet": w["feet"][0] * np.exp(-w["feet"][1]
-                                               * np.einsum("bij,bij->b", df, df)),
-                 "effort": -self.effort_weight * effort,
+        df[:, :, 0] -= shift[:, None]
+        errors = np.stack([e_pose, (dv * dv).sum(axis=1), (dp * dp).sum(axis=1),
+                           (df * df).sum(axis=(1, 2))])
+        kernels = self._weight * np.exp(-self._kernel * errors)  # pose, velocity, pelvis, feet
+        terms = {"pose": kernels[0], "velocity": kernels[1], "pelvis": kernels[2],
+                 "feet": kernels[3], "effort": -self.effort_weight * effort,
                  "assist": -self.assist_weight * assist}
         reward = (terms["pose"] + terms["velocity"] + terms["pelvis"] + terms["feet"]
                   + terms["effort"] + terms["assist"])
         height = qpos[:, self.pelvis_qpos[1]]
         lo, hi = self.height_range
-        codes = np.select([(height < lo) | (height > hi), np.abs(dp[:, 2]) > self.max_tilt,
-                           np.abs(dp[:, 0]) > self.max_tx,
-                           np.sqrt(e_pose / len(JOINTS)) > self.max_pose], [1, 2, 3, 4], 0)
+        # the first reason that holds, in TERMINATIONS' order
+        codes = np.where(e_pose > self._max_pose_sq, 4, 0)
+        codes = np.where(np.abs(dp[:, 0]) > self.max_tx, 3, codes)
+        codes = np.where(np.abs(dp[:, 2]) > self.max_tilt, 2, codes)
+        codes = np.where((height < lo) | (height > hi), 1, codes)
         return reward, terms, dq, codes
 
     def torque_error_sq(self, tau, steps) -> np.ndarray:

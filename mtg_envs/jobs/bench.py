@@ -7,6 +7,9 @@ Walker2d-v5 (a planar walker with the same physics timestep, 0.002 s, and
 ``frame_skip`` 4 as the gait envs) measured in the same run, and against the raw
 ``mj_step`` rate of hat2d.xml divided by ``frame_skip`` (the ceiling of any env on that
 model). The MTG cost is profiled separately: one MTG evaluation, numpy and native.
+The vector envs (``gym.make_vec``, one mujoco.batch.Batch) are timed against Gymnasium's
+``SyncVectorEnv`` of as many Walker2d-v5, and PPO's training throughput with the batched
+env against the DummyVecEnv of single envs (with the share of rollout collection).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import mujoco
 import numpy as np
 
 REFERENCE = "Walker2d-v5"
+#: Envs timed one by one (plus the plugin and numpy variants of the MTG envs).
 ENV_IDS = ("Walker2d-v5", "InvertedPendulum-v5", "mtg_envs/PendulumTorque-v1",
            "mtg_envs/PendulumMTG-v1", "mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1")
 
@@ -89,7 +93,7 @@ def mtg_call_seconds(backend: str, repeats: int = 20000) -> float:
 
 
 def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
-                  progress=True) -> dict:
+                  progress=True, vector_envs: int = 16, ppo_steps: int = 16384) -> dict:
     """Measure every env ``rounds`` times, interleaved, and keep each one's best rate.
 
     Interleaving and taking the best of the rounds keeps a passing load on the machine
@@ -114,6 +118,27 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
             rates[label] = max(rates.get(label, 0.0), rate)
             if progress:
                 print(f"  round {r + 1}/{rounds} {label}: {rate:.0f} steps/s", flush=True)
+    vector = {}
+    if vector_envs:
+        vcases = [(f"{REFERENCE} x{vector_envs} sync", REFERENCE, {"vectorization_mode": "sync"}),
+                  (f"mtg_envs/GaitTrackMTG-v1 x{vector_envs} batch", "mtg_envs/GaitTrackMTG-v1",
+                   {}),
+                  (f"mtg_envs/GaitTrackTorque-v1 x{vector_envs} batch",
+                   "mtg_envs/GaitTrackTorque-v1", {})]
+        for r in range(rounds):
+            for label, env_id, kwargs in vcases:
+                rate = vector_steps_per_second(env_id, vector_envs, seconds, **kwargs)
+                vector[label] = max(vector.get(label, 0.0), rate)
+                if progress:
+                    print(f"  round {r + 1}/{rounds} {label}: {rate:.0f} steps/s", flush=True)
+    ppo = {}
+    if ppo_steps:
+        for vec_env in ("dummy", "batch"):
+            ppo[vec_env] = ppo_throughput("mtg_envs/GaitTrackMTG-v1", vec_env, vector_envs,
+                                          ppo_steps)
+            if progress:
+                print(f"  PPO, GaitTrackMTG-v1 x{vector_envs}, {vec_env}: "
+                      f"{ppo[vec_env]['steps_per_second']:.0f} steps/s", flush=True)
     raw = raw_mj_step_rate(seconds=seconds)
     mtg_us = {b: 1e6 * min(mtg_call_seconds(b) for _ in range(rounds))
               for b in ("numpy", "native")}
@@ -124,6 +149,16 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
         ratio_raw = f"{rate / (raw / 4):.2f}" if "GaitTrack" in env_id else ""
         print(f"{env_id:40s} {rate:9.0f} {rate / ref:14.3f} {ratio_raw:>7s}")
     print(f"{'raw mj_step, hat2d.xml (per physics step)':40s} {raw:9.0f}")
+    if vector:
+        vref = vector[f"{REFERENCE} x{vector_envs} sync"]
+        print(f"\n{'vector env (steps/s of all envs)':40s} {'steps/s':>9s} "
+              f"{'/ ' + REFERENCE + ' sync':>19s}")
+        for label, rate in vector.items():
+            print(f"{label:40s} {rate:9.0f} {rate / vref:19.3f}")
+    for vec_env, p in ppo.items():
+        print(f"PPO on GaitTrackMTG-v1 x{vector_envs}, {vec_env:5s}: {p['steps_per_second']:.0f} "
+              f"steps/s, {100 * p['rollout_share']:.0f} % of the wall time collecting rollouts "
+              f"(env steps and policy inference), the rest in gradient updates")
     print(f"MTG evaluation (14 MTGs + activation dynamics): numpy {mtg_us['numpy']:.1f} us, "
           f"native {mtg_us['native']:.1f} us per physics step; hat2d mj_step {1e6 / raw:.1f} us")
     figures = {"steps_per_second": rates, "reference": REFERENCE, "rounds": rounds,
@@ -132,7 +167,11 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
                "raw_mj_step_per_second_hat2d": raw,
                "ratio_to_raw_over_frame_skip": {k: v / (raw / 4) for k, v in rates.items()
                                                 if "GaitTrack" in k},
-               "mtg_call_us": mtg_us}
+               "mtg_call_us": mtg_us,
+               "vector_steps_per_second": vector,
+               "vector_ratio_to_reference": ({k: v / vector[f"{REFERENCE} x{vector_envs} sync"]
+                                              for k, v in vector.items()} if vector else {}),
+               "ppo": ppo}
     print(json.dumps(figures))
     return figures
 
@@ -183,7 +222,9 @@ def ppo_throughput(env_id: str, vec_env: str, n_envs: int = 16, timesteps: int =
         def _on_step(self):
             return True
 
-    kwargs = {**algo_kwargs(config.algo_kwargs), "n_steps": max(2048 // n_envs, 16)}
+    n_steps = max(min(2048, timesteps) // n_envs, 8)  # rollouts of about 2048 steps
+    kwargs = {**algo_kwargs(config.algo_kwargs), "n_steps": n_steps,
+              "batch_size": min(config.algo_kwargs.get("batch_size", 64), n_steps * n_envs)}
     model = PPO(config.policy, venv, seed=seed, verbose=0, device="cpu",
                 policy_kwargs=policy_kwargs(config.policy_kwargs), **kwargs)
     t0 = time.perf_counter()

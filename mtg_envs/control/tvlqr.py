@@ -58,6 +58,7 @@ def periodic_lqr(A, B, Q, R, tol: float = 1e-8, max_sweeps: int = 50):
     P = np.zeros((N, n, n))
     H = np.zeros((N, m, m))
     P_next = np.array(Q[0])  # cost-to-go at step N = step 0 of the next period
+    P0 = None  # step 0's cost-to-go after the previous sweep
     for sweep in range(1, max_sweeps + 1):
         for k in range(N - 1, -1, -1):
             BtP = B[k].T @ P_next
@@ -66,7 +67,7 @@ def periodic_lqr(A, B, Q, R, tol: float = 1e-8, max_sweeps: int = 50):
             Acl = A[k] - B[k] @ K[k]
             Pk = Q[k] + A[k].T @ P_next @ Acl
             P[k] = P_next = 0.5 * (Pk + Pk.T)
-        if sweep > 1 and np.linalg.norm(P[0] - P0) <= tol * np.linalg.norm(P[0]):
+        if P0 is not None and np.linalg.norm(P[0] - P0) <= tol * np.linalg.norm(P[0]):
             return K, P, H, sweep
         P0 = P[0].copy()
     raise RuntimeError(f"the periodic Riccati recursion did not converge in {max_sweeps} "

@@ -7,7 +7,7 @@ from ..lazy import lazy_names
 
 # fetch.py needs only the standard library: eager, so that the name ``fetch`` is the
 # function, not its submodule
-from .fetch import (DATASETS, ENV_VAR, SUBJECT01, ChecksumError, DataNotFoundError,
+from .fetch import (DATASETS, ENV_VAR, SUBJECT01, ChecksumError, DataNotFoundError,  # noqa: F401
                     FetchError, data_dir, data_path, fetch, subject01_trial,
                     subject02_running_trial)
 

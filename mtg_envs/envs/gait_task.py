@@ -119,7 +119,7 @@ class GaitTask:
             summing to the reward), the coordinate errors ``(B, nq)`` and the termination
             codes ``(B,)`` (:data:`TERMINATIONS`).
         """
-        ref, w = self.ref, self.weights
+        ref = self.ref
         f, cycles = self.frames(steps)
         shift = cycles * ref.advance
         dq = qpos - ref.q[f]

@@ -1,0 +1,57 @@
+"""Every committed gait policy still does, with today's code, what the README says.
+
+Two evaluation episodes each (seeds 20000-20001, the README rows' first two of ten),
+played as `mtg-envs evaluate` plays them: all full 1000-step episodes, and the mean
+joint-angle RMSE within 25 % of its README row (two episodes spread more than ten).
+Policies on a fitted MTG table need the table (`mtg-envs fit-mtg --split outside-cycle
+--no-track`, derived from the data, never committed): skipped without it.
+"""
+
+import os
+
+import pytest
+
+import mtg_envs  # noqa: F401
+
+POLICIES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        "baselines", "policies")
+
+#: policy -> the README row's mean joint RMSE (deg, 10 episodes from seed 20000)
+ROWS = {"gait-td-dagger-ppo": 2.87, "gait-td-warm-ppo": 1.96,
+        "gait-mtg-fitted-warm-ppo": 2.44, "run-td-dagger-ppo": 4.51,
+        "run-td-dagger-ppo-seed1": 5.01, "gait-td-assist-warm-ppo": 1.70,
+        "gait-mtg-assist-warm-ppo": 9.08}
+
+
+def test_every_committed_gait_policy_has_a_row():
+    gait = {n for n in os.listdir(POLICIES) if not n.startswith("pendulum")}
+    assert gait == set(ROWS)
+
+
+@pytest.mark.parametrize("name", sorted(ROWS))
+def test_committed_policy_reproduces_its_row(name, subject01):
+    from mtg_envs.jobs.evaluate import REPORT_SEED
+    from mtg_envs.rl.envs import make_feedforward, make_single_env
+    from mtg_envs.rl.evaluation import Policy, run_episodes, summarise
+    from mtg_envs.rl.training import load_run
+
+    folder = os.path.join(POLICIES, name)
+    config, model, normalizer, _ = load_run(folder)
+    table = config.env_kwargs.get("mtg_params", "")
+    if table.endswith(".json") and not os.path.exists(table):
+        pytest.skip(f"{name} needs the fitted table {table} (mtg-envs fit-mtg)")
+    if config.env_id.startswith("mtg_envs/GaitRun"):
+        from mtg_envs.data import subject02_running_trial
+
+        try:
+            subject02_running_trial()
+        except Exception as e:  # noqa: BLE001  (the running data are another download)
+            pytest.skip(f"subject02's running data not available: {e}")
+    env = make_single_env(config, evaluation=True, feedforward=make_feedforward(config))
+    records = run_episodes(Policy(model, normalizer), env, 2, seed=REPORT_SEED,
+                           keep_trajectories=False)
+    env.close()
+    summary = summarise(records)
+    assert summary["full_fraction"] == 1.0, summary["terminations"]
+    rmse = summary["mean_joint_tracking_rmse_deg"]["mean"]
+    assert rmse == pytest.approx(ROWS[name], rel=0.25)

@@ -192,6 +192,18 @@ print(json.dumps({"status": status, "outputs": [list(o)[:n] for o, n in zip(outs
 """
 
 
+def run_check(code: str, spec: dict, what: str):
+    """Run ``code`` in a child Python with ``spec`` as JSON on stdin; its last stdout line
+    as JSON, or :class:`NativeUnavailable` naming ``what`` if the child fails (a library
+    that crashes on load takes the child down, not this process)."""
+    proc = subprocess.run([sys.executable, "-c", code], input=json.dumps(spec),
+                          capture_output=True, text=True, timeout=120)
+    if proc.returncode != 0:
+        raise NativeUnavailable(f"{what} does not load or crashes (exit {proc.returncode}): "
+                                f"{proc.stderr.strip()[-400:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def _check_build(fun: ca.Function, lib: str, compiler: str) -> None:
     """Load a freshly built library in a child process and compare one evaluation with
     CasADi's own; raise :class:`NativeUnavailable` (nothing is cached) if it differs."""
@@ -205,13 +217,8 @@ def _check_build(fun: ca.Function, lib: str, compiler: str) -> None:
             "out_sizes": [fun.nnz_out(i) for i in range(fun.n_out())],
             "sz_arg": fun.sz_arg(), "sz_res": fun.sz_res(), "sz_iw": fun.sz_iw(),
             "sz_w": fun.sz_w()}
-    proc = subprocess.run([sys.executable, "-c", _CHECK], input=json.dumps(spec),
-                          capture_output=True, text=True, timeout=120)
     what = f"the library {compiler} built for {fun.name()}"
-    if proc.returncode != 0:
-        raise NativeUnavailable(f"{what} does not load or crashes (exit {proc.returncode}): "
-                                f"{proc.stderr.strip()[-300:]}")
-    got = json.loads(proc.stdout)
+    got = run_check(_CHECK, spec, what)
     if got["status"] != 0 or not all(
             np.allclose(g, e, rtol=1e-9, atol=1e-12) for g, e in zip(got["outputs"], expected)):
         raise NativeUnavailable(f"{what} computes other values than CasADi's own evaluation; "

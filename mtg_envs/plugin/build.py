@@ -21,10 +21,7 @@ from __future__ import annotations
 import ctypes
 import glob
 import hashlib
-import json
 import os
-import subprocess
-import sys
 from importlib import metadata
 
 PLUGIN_NAME = "mtg_envs.mtg"
@@ -210,7 +207,7 @@ def _check_build(lib: str, command: str) -> None:
 
     from ..assets_path import asset_path
     from ..mtg import PENDULUM, MTGOptions, per_unit_torque
-    from ..native import NativeUnavailable
+    from ..native import NativeUnavailable, run_check
     from .mjcf import plugin_xml
 
     q, qdot, a = 0.3, -1.7, np.array([0.6, 0.25])
@@ -221,13 +218,8 @@ def _check_build(lib: str, command: str) -> None:
     names = PENDULUM.mtg_names
     spec = {"lib": lib, "xml": xml, "assets": {k: v.decode() for k, v in assets.items()},
             "qpos": [q], "qvel": [qdot], "ctrl": dict(zip(names, a.tolist()))}
-    proc = subprocess.run([sys.executable, "-c", _CHECK], input=json.dumps(spec),
-                          capture_output=True, text=True, timeout=120)
     what = f"the MTG plugin {command} built"
-    if proc.returncode != 0:
-        raise NativeUnavailable(f"{what} does not load or fails (exit {proc.returncode}): "
-                                f"{proc.stderr.strip()[-400:]}")
-    force = json.loads(proc.stdout.strip().splitlines()[-1])
+    force = run_check(_CHECK, spec, what)
     got = np.array([force[n] + force[f"{n}_damper"] for n in names])  # MTG + its damper
     if not np.allclose(got, expected, rtol=1e-12, atol=1e-12):
         raise NativeUnavailable(f"{what} gives torques {got}, the numpy MTGs {expected}; "

@@ -110,17 +110,7 @@ static int configure(const mjModel* m, int instance, void* state, char* err, int
   return 0;
 }
 
-static int nstate(const mjModel* m, int instance) { return 0; }
-
-static int init(const mjModel* m, mjData* d, int instance) {
-  return mtg_envs_init(m, d, instance, sizeof(contact_instance), configure);
-}
-
-static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance) {
-  mtg_envs_copy(dest, src, instance, sizeof(contact_instance));
-}
-
-static void reset(const mjModel* m, mjtNum* state, void* data, int instance) {}
+MTG_ENVS_CALLBACKS(contact_instance, configure)
 
 static void compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   const contact_instance* s = (const contact_instance*) d->plugin_data[instance];
@@ -155,11 +145,7 @@ mjPLUGIN_LIB_INIT(mtg_envs_contact) {
   plugin.capabilityflags |= mjPLUGIN_PASSIVE;
   plugin.nattribute = 0;
   plugin.attributes = NULL;
-  plugin.nstate = nstate;
-  plugin.init = init;
-  plugin.destroy = mtg_envs_destroy;
-  plugin.copy = copy;
-  plugin.reset = reset;
+  mtg_envs_fill(&plugin);
   plugin.compute = compute;
   mjp_registerPlugin(&plugin);
 }

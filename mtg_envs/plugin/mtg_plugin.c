@@ -125,17 +125,7 @@ static int configure(const mjModel* m, int instance, void* state, char* err, int
 
 /* --- callbacks ------------------------------------------------------------------------ */
 
-static int nstate(const mjModel* m, int instance) { return 0; }
-
-static int init(const mjModel* m, mjData* d, int instance) {
-  return mtg_envs_init(m, d, instance, sizeof(mtg_instance), configure);
-}
-
-static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance) {
-  mtg_envs_copy(dest, src, instance, sizeof(mtg_instance));
-}
-
-static void reset(const mjModel* m, mjtNum* state, void* data, int instance) {}
+MTG_ENVS_CALLBACKS(mtg_instance, configure)
 
 static mjtNum excitation(const mtg_instance* s, const mjData* d) {
   mjtNum u = d->ctrl[s->ctrl];
@@ -183,11 +173,7 @@ mjPLUGIN_LIB_INIT(mtg_envs_mtg) {
   plugin.capabilityflags |= mjPLUGIN_ACTUATOR;
   plugin.nattribute = MTG_NATTRIBUTE;
   plugin.attributes = MTG_ATTRIBUTES;
-  plugin.nstate = nstate;
-  plugin.init = init;
-  plugin.destroy = mtg_envs_destroy;
-  plugin.copy = copy;
-  plugin.reset = reset;
+  mtg_envs_fill(&plugin);
   plugin.compute = compute;
   plugin.actuator_act_dot = act_dot;
   mjp_registerPlugin(&plugin);

@@ -30,4 +30,23 @@ void mtg_envs_copy(mjData* dest, const mjData* src, int instance, size_t size);
 
 #define FAIL(...) do { snprintf(err, nerr, __VA_ARGS__); return 1; } while (0)
 
+/* the stateless callbacks of a plugin whose per-mjData data is one `type`, filled by
+   `configure(m, instance, data, err, nerr)` */
+#define MTG_ENVS_CALLBACKS(type, configure)                                            \
+  static int nstate(const mjModel* m, int instance) { return 0; }                       \
+  static int init(const mjModel* m, mjData* d, int instance) {                          \
+    return mtg_envs_init(m, d, instance, sizeof(type), configure);                       \
+  }                                                                                       \
+  static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance) {    \
+    mtg_envs_copy(dest, src, instance, sizeof(type));                                    \
+  }                                                                                       \
+  static void reset(const mjModel* m, mjtNum* state, void* data, int instance) {}       \
+  static void mtg_envs_fill(mjpPlugin* p) {                                              \
+    p->nstate = nstate;                                                                  \
+    p->init = init;                                                                      \
+    p->destroy = mtg_envs_destroy;                                                       \
+    p->copy = copy;                                                                      \
+    p->reset = reset;                                                                    \
+  }
+
 #endif

@@ -28,9 +28,10 @@ so one ``MjModel`` may serve many ``MjData`` (threads, ``mujoco.rollout``); Tabl
 joint damping stays in ``dof_damping`` untouched. ``implicit=False`` writes the plain
 torques instead (explicit; only for comparison or for models without dampers).
 
-Why not MuJoCo's gain/bias callbacks: they are slower (numpy 30k vs callbacks 19.5k
-steps/s on a 14-MTG biped) and global to the process, acting on every other model in
-it (Walker2d-v5, other envs, vector-env workers); this class is local to one model.
+Why not MuJoCo's gain/bias callbacks: they are slower (docs: design) and global to the
+process, acting on every other model in it (Walker2d-v5, other envs, vector-env
+workers); this class is local to one model. The same scheme inside ``mj_step``, as a
+MuJoCo actuator plugin compiled from the same equations, is :mod:`mtg_envs.plugin`.
 
 Evaluators
 ----------
@@ -38,9 +39,9 @@ Two interchangeable evaluators compute the same equations (:mod:`mtg_envs.mtg`):
 
 * ``"native"``: the CasADi expression of the MTGs, their slopes and the activation
   dynamics, generated as C by CasADi, compiled once (cached) and called through ctypes
-  on MjData's own buffers (:mod:`mtg_envs.native`): about 2 us per call for 14 MTGs;
-* ``"numpy"``: the vectorised numpy evaluation (about 30 us per call, numpy's per-call
-  overhead).
+  on MjData's own buffers (:mod:`mtg_envs.native`);
+* ``"numpy"``: the vectorised numpy evaluation (an order of magnitude slower: numpy's
+  per-call overhead; figures in the docs' benchmark).
 
 ``backend="auto"`` (default) uses native code when a C compiler works, else numpy
 (with a warning); ``MTG_ENVS_BACKEND=numpy`` forces numpy everywhere.

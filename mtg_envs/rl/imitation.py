@@ -12,7 +12,7 @@ The observation statistics are frozen at the imitation's (the policy was fitted 
 the policy's exploration noise is set to ``log_std`` before fine-tuning, and for
 the first ``critic_warmup`` env steps of it only the value function learns (the actor's
 parameters frozen, :func:`critic_warmup`): a fresh critic's advantages are noise, and
-PPO's first updates on them undid the imitation in one of two seeds (measured).
+PPO's first updates on them can undo the imitation (docs: rl).
 
 Keys: ``iterations`` (4), ``steps`` (env steps per iteration, 20000), ``beta`` (0.5),
 ``epochs`` (20), ``batch_size`` (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0),
@@ -130,9 +130,9 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
 def freeze_observation_statistics(venv) -> None:
     """Stop ``venv`` (a VecNormalize) from updating its observation statistics; the
     reward statistics still update. The imitated policy was fitted on observations
-    normalised with these statistics: PPO's rollouts moving them would shift its inputs
-    (measured: seed 2's imitated policy, 100 % full at 1.67 deg, fell to 70 % at 7.3 deg
-    within 20k steps of a critic warm-up with the actor frozen). A run resumed from a
+    normalised with these statistics: PPO's rollouts moving them would shift its inputs,
+    and an imitated policy that walked fell within a critic warm-up with its actor frozen
+    (docs: rl). A run resumed from a
     checkpoint keeps them frozen (the saved statistics carry it)."""
     venv.obs_rms.update = _keep_statistics
 

@@ -4,7 +4,8 @@ terms, terminations and the episode statistics' squared errors.
 One implementation for the single gait envs (:mod:`mtg_envs.envs.gait_track`, a batch of
 one) and their vector env (:mod:`mtg_envs.envs.gait_vector`, N simulations stepped in C
 threads). Arrays have a leading batch axis; ``steps`` are the envs' absolute step
-indices (the reference frame and completed cycles follow from them). The definitions
+indices, ``frames = task.frames(steps)`` their reference frames and completed cycles
+(computed once per step by the caller). The definitions
 (what each term is, its units) are in the gait env's module docstring.
 """
 
@@ -23,7 +24,7 @@ REWARD_TERMS = ("pose", "velocity", "pelvis", "feet", "effort", "assist")
 
 def mean_square(x: np.ndarray) -> np.ndarray:
     """Mean of squares over the last axis (the effort of actions or activations)."""
-    return np.einsum("...i,...i->...", x, x) / x.shape[-1]
+    return (x * x).sum(axis=-1) / x.shape[-1]
 
 
 class GaitTask:
@@ -52,12 +53,28 @@ class GaitTask:
         self.joint_dofs = np.array([model.joint(j).dofadr[0] for j in JOINTS])
         self.pelvis_qpos = np.array([model.joint(j).qposadr[0] for j in PELVIS])
         self.tau_ref = None if ref.tau is None else ref.tau[:, self.joint_dofs]
-        self._qdot_joints = ref.qdot[:, self.joint_dofs]
+        # The tracked vector, per frame of the reference: qpos, the joints' qvel, the feet's
+        # world positions; its squared errors summed per reward term by one matrix product
+        nq, nj, nf = model.nq, len(JOINTS), ref.feet.shape[1]
+        self._tracked = np.concatenate([ref.q, ref.qdot[:, self.joint_dofs],
+                                        ref.feet.reshape(ref.n, -1)], axis=1)
+        self._advance = np.zeros(self._tracked.shape[1])  # where a cycle's advance adds
+        self._advance[ref.tx_index] = ref.advance
+        self._advance[nq + nj::3] = ref.advance  # the feet's x
+        groups = np.zeros((self._tracked.shape[1], 4))  # pose, velocity, pelvis, feet
+        groups[self.joint_qpos, 0] = 1.0
+        groups[nq:nq + nj, 1] = 1.0
+        groups[self.pelvis_qpos, 2] = 1.0
+        groups[nq + nj:nq + nj + 3 * nf, 3] = 1.0
+        self._groups = groups
         names = ("pose", "velocity", "pelvis", "feet")
-        self._weight = np.array([[reward_weights[k][0]] for k in names])
-        self._kernel = np.array([[reward_weights[k][1]] for k in names])
-        # sqrt(e_pose / 7) > max_pose, without the root
-        self._max_pose_sq = max_pose * max_pose * len(JOINTS)
+        self._weight = np.array([reward_weights[k][0] for k in names])
+        self._kernel = np.array([-reward_weights[k][1] for k in names])
+        # termination: (pelvis height, tilt error, tx error, pose error) outside
+        # (low, high); sqrt(e_pose / 7) > max_pose without the root
+        self._low = np.array([height_range[0], -max_tilt, -max_tx, -np.inf])
+        self._high = np.array([height_range[1], max_tilt, max_tx,
+                               max_pose * max_pose * len(JOINTS)])
         # per reference frame: the phase (sin, cos) and the reference poses ahead without
         # pelvis_tx, which depend on the frame alone (the per-cycle advance is in tx)
         frames = np.arange(ref.n)
@@ -99,57 +116,50 @@ class GaitTask:
         return step, qpos, qvel
 
     # --- observation and reward ------------------------------------------------------
-    def observe(self, qpos, qvel, act, steps) -> np.ndarray:
-        """Observations ``(B, n_obs)`` of states at ``steps`` (``act`` ``(B, 0)`` for TD)."""
+    def observe(self, qpos, qvel, act, frames) -> np.ndarray:
+        """Observations ``(B, n_obs)`` of states at ``frames`` (``act`` ``(B, 0)`` for TD)."""
         ref = self.ref
-        f, cycles = self.frames(steps)
+        f, cycles = frames
         tx = ref.tx_index
         tx_error = qpos[:, tx] - (ref.q[f, tx] + cycles * ref.advance)
         return np.concatenate([qpos[:, 1:], tx_error[:, None], qvel, act, self._obs_tail[f]],
                               axis=1)
 
-    def evaluate(self, qpos, qvel, feet, steps, effort, assist):
+    def evaluate(self, qpos, qvel, feet, frames, effort, assist):
         """Reward terms and errors after a step.
 
         Args:
             qpos, qvel: ``(B, nq)``, ``(B, nv)``; feet: ``(B, 2, 3)`` world positions of the
-            reference's feet bodies; steps: ``(B,)``; effort, assist: ``(B,)`` mean squares.
+            reference's feet bodies; frames: :meth:`frames` of the steps; effort, assist:
+            ``(B,)`` mean squares.
         Returns:
             ``(reward, terms, dq, codes)``: rewards ``(B,)``, ``{term: (B,)}`` (weighted,
             summing to the reward), the coordinate errors ``(B, nq)`` and the termination
             codes ``(B,)`` (:data:`TERMINATIONS`).
         """
-        ref = self.ref
-        f, cycles = self.frames(steps)
-        shift = cycles * ref.advance
-        dq = qpos - ref.q[f]
-        dq[:, ref.tx_index] -= shift
-        jq = dq[:, self.joint_qpos]
-        e_pose = (jq * jq).sum(axis=1)
-        dv = qvel[:, self.joint_dofs] - self._qdot_joints[f]
-        dp = dq[:, self.pelvis_qpos]
-        df = feet - ref.feet[f]
-        df[:, :, 0] -= shift[:, None]
-        errors = np.stack([e_pose, (dv * dv).sum(axis=1), (dp * dp).sum(axis=1),
-                           (df * df).sum(axis=(1, 2))])
-        kernels = self._weight * np.exp(-self._kernel * errors)  # pose, velocity, pelvis, feet
-        terms = {"pose": kernels[0], "velocity": kernels[1], "pelvis": kernels[2],
-                 "feet": kernels[3], "effort": -self.effort_weight * effort,
+        f, cycles = frames
+        nq = qpos.shape[1]
+        state = np.concatenate([qpos, qvel[:, self.joint_dofs], feet.reshape(len(f), -1)],
+                               axis=1)
+        error = state - self._tracked[f] - cycles[:, None] * self._advance
+        e = (error * error) @ self._groups  # (B, 4) squared errors per term
+        kernels = self._weight * np.exp(self._kernel * e)
+        terms = {"pose": kernels[:, 0], "velocity": kernels[:, 1], "pelvis": kernels[:, 2],
+                 "feet": kernels[:, 3], "effort": -self.effort_weight * effort,
                  "assist": -self.assist_weight * assist}
-        reward = (terms["pose"] + terms["velocity"] + terms["pelvis"] + terms["feet"]
-                  + terms["effort"] + terms["assist"])
-        height = qpos[:, self.pelvis_qpos[1]]
-        lo, hi = self.height_range
-        # the first reason that holds, in TERMINATIONS' order
-        codes = np.where(e_pose > self._max_pose_sq, 4, 0)
-        codes = np.where(np.abs(dp[:, 0]) > self.max_tx, 3, codes)
-        codes = np.where(np.abs(dp[:, 2]) > self.max_tilt, 2, codes)
-        codes = np.where((height < lo) | (height > hi), 1, codes)
+        reward = kernels.sum(axis=1) + terms["effort"] + terms["assist"]
+        dq = error[:, :nq]
+        tx, ty, tilt = self.pelvis_qpos
+        watched = np.concatenate([qpos[:, ty:ty + 1], error[:, tilt:tilt + 1],
+                                  error[:, tx:tx + 1], e[:, :1]], axis=1)
+        bad = (watched < self._low) | (watched > self._high)
+        # the first reason that holds, in TERMINATIONS' order (codes 1-4)
+        codes = np.where(bad.any(axis=1), bad.argmax(axis=1) + 1, 0)
         return reward, terms, dq, codes
 
-    def torque_error_sq(self, tau, steps) -> np.ndarray:
+    def torque_error_sq(self, tau, frames) -> np.ndarray:
         """Squared joint-torque errors ``(B, 7)`` against the reference's torques."""
-        return (tau - self.tau_ref[self.frames(steps)[0]]) ** 2
+        return (tau - self.tau_ref[frames[0]]) ** 2
 
     def statistics(self, n, sq_q, sq_tau):
         """One episode's statistics dict from its step count and summed squared errors."""

@@ -286,11 +286,17 @@ class _GaitTrackEnv(MTGMujocoEnv):
         """Env steps of one reference gait cycle."""
         return self.ref.n
 
+    def _act_obs(self):
+        return self.activation[None] if self.n_mtg else self._no_act
+
     def _get_obs(self):
         d = self.data
-        act = self.activation[None] if self.n_mtg else self._no_act
-        return self.task.observe(d.qpos[None], d.qvel[None], act,
-                                 np.array([self._step_index]))[0]
+        act = self._act_obs()
+        return self.task.observe(d.qpos[None], d.qvel[None], act, self._frames())[0]
+
+    def _frames(self):
+        """The task's frames of the current step (a batch of one)."""
+        return self.task.frames(np.array([self._step_index]))
 
     def step(self, action):
         self._check_can_step()
@@ -301,15 +307,15 @@ class _GaitTrackEnv(MTGMujocoEnv):
             return self._diverged({"phase": self.ref.phase(self._step_index),
                                    **self.episode_statistics()})
         d = self.data
-        steps = np.array([self._step_index])
+        frames = self._frames()
         reward, terms, dq, code = self.task.evaluate(
-            d.qpos[None], d.qvel[None], d.xpos[self.ref.foot_ids][None], steps,
+            d.qpos[None], d.qvel[None], d.xpos[self.ref.foot_ids][None], frames,
             np.array([effort]), np.array([residual]))
         # episode statistics (thesis eq. 9)
         self._n += 1
         self._sq_q += dq[0] * dq[0]
         if self.ref.tau is not None:
-            self._sq_tau += self.task.torque_error_sq(self._joint_torque()[None], steps)[0]
+            self._sq_tau += self.task.torque_error_sq(self._joint_torque()[None], frames)[0]
         reason = TERMINATIONS[int(code[0])]
         terminated = reason is not None
         info = {f"reward_{k}": float(v[0]) for k, v in terms.items()}
@@ -321,7 +327,9 @@ class _GaitTrackEnv(MTGMujocoEnv):
         self._record_end(terminated or truncated)
         if self.render_mode == "human":
             self.render()
-        return self._observe(), float(reward[0]), terminated, truncated, info
+        self._last_obs = self.task.observe(d.qpos[None], d.qvel[None], self._act_obs(),
+                                           frames)[0]
+        return self._last_obs, float(reward[0]), terminated, truncated, info
 
     def _residual_ctrl(self, action_tail):
         if not self._assist:

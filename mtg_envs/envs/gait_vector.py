@@ -122,9 +122,11 @@ class GaitVectorEnv(VectorEnv):
             return self._act[ids][:, self._act_adr]
         return self._excitation[ids]
 
-    def _observe(self, ids=slice(None)):
+    def _observe(self, ids=slice(None), frames=None):
+        if frames is None:
+            frames = self.task.frames(self._steps[ids])
         return self.task.observe(self._qpos[ids], self._qvel[ids], self._activation(ids),
-                                 self._steps[ids])
+                                 frames)
 
     def reset(self, *, seed=None, options=None):
         """Reset every env; ``seed`` an int (env i gets ``seed + i``) or a list."""
@@ -185,8 +187,9 @@ class GaitVectorEnv(VectorEnv):
         diverged = ((self.batch.warning[:, _INSTABILITY_WARNINGS, 0].sum(axis=1) != warn0)
                     | ~np.isfinite(self._qpos).all(axis=1) | ~np.isfinite(self._qvel).all(axis=1))
         feet = self._xpos[:, self.task.ref.foot_ids]
+        frames = task.frames(self._steps)
         with np.errstate(invalid="ignore", over="ignore"):
-            reward, terms, dq, codes = task.evaluate(self._qpos, self._qvel, feet, self._steps,
+            reward, terms, dq, codes = task.evaluate(self._qpos, self._qvel, feet, frames,
                                                      effort, assist)
         ok = ~diverged
         self._n[ok] += 1
@@ -195,10 +198,10 @@ class GaitVectorEnv(VectorEnv):
             tau = env._actuated_joint_torque_of(self._force)
             if getattr(env, "_damping", False):
                 tau = tau + self._passive[:, env._joint_dofs]
-            self._sq_tau[ok] += task.torque_error_sq(tau, self._steps)[ok]
+            self._sq_tau[ok] += task.torque_error_sq(tau, frames)[ok]
         terminated = (codes != 0) | diverged
         reward = np.where(diverged, 0.0, reward)
-        obs = self._observe()
+        obs = self._observe(frames=frames)
         obs[diverged] = self._obs[diverged]  # the last finite observation
         truncated = (~terminated & task.ended(self._steps)) | (self._elapsed
                                                                 >= self.max_episode_steps)

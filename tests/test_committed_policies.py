@@ -1,8 +1,9 @@
 """Every committed gait policy still does, with today's code, what the README says.
 
 Two evaluation episodes each (seeds 20000-20001, the README rows' first two of ten),
-played as `mtg-envs evaluate` plays them: all full 1000-step episodes, and the mean
-joint-angle RMSE within 25 % of its README row (two episodes spread more than ten).
+played as `mtg-envs evaluate` plays them: all full 1000-step episodes where the row has
+all ten full (else at least one), and the mean joint-angle RMSE within 25 % of its
+README row (two episodes spread more than ten).
 Policies on a fitted MTG table need the table (`mtg-envs fit-mtg --split outside-cycle
 --no-track`, derived from the data, never committed): skipped without it.
 """
@@ -16,11 +17,12 @@ import mtg_envs  # noqa: F401
 POLICIES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                         "baselines", "policies")
 
-#: policy -> the README row's mean joint RMSE (deg, 10 episodes from seed 20000)
-ROWS = {"gait-td-dagger-ppo": 2.87, "gait-td-warm-ppo": 1.96,
-        "gait-mtg-fitted-warm-ppo": 2.44, "run-td-dagger-ppo": 4.51,
-        "run-td-dagger-ppo-seed1": 5.01, "gait-td-assist-warm-ppo": 1.70,
-        "gait-mtg-assist-warm-ppo": 9.08}
+#: policy -> the README row's mean joint RMSE (deg) and share of full episodes (10
+#: episodes from seed 20000)
+ROWS = {"gait-td-dagger-ppo": (2.87, 1.0), "gait-td-warm-ppo": (1.96, 1.0),
+        "gait-mtg-fitted-warm-ppo": (2.44, 1.0), "gait-mtg-fitted-ppo": (5.86, 0.8),
+        "run-td-dagger-ppo": (4.51, 1.0), "run-td-dagger-ppo-seed1": (5.01, 1.0),
+        "gait-td-assist-warm-ppo": (1.70, 1.0), "gait-mtg-assist-warm-ppo": (9.08, 1.0)}
 
 
 def test_every_committed_gait_policy_has_a_row():
@@ -52,6 +54,8 @@ def test_committed_policy_reproduces_its_row(name, subject01):
                            keep_trajectories=False)
     env.close()
     summary = summarise(records)
-    assert summary["full_fraction"] == 1.0, summary["terminations"]
+    rmse_row, full_row = ROWS[name]
+    # all full where the row is; else at least one of the two
+    assert summary["full_fraction"] >= (1.0 if full_row == 1.0 else 0.5), summary["terminations"]
     rmse = summary["mean_joint_tracking_rmse_deg"]["mean"]
-    assert rmse == pytest.approx(ROWS[name], rel=0.25)
+    assert rmse == pytest.approx(rmse_row, rel=0.25)

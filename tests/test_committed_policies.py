@@ -33,15 +33,16 @@ def test_every_committed_gait_policy_has_a_row():
 @pytest.mark.parametrize("name", sorted(ROWS))
 def test_committed_policy_reproduces_its_row(name, subject01):
     from mtg_envs.jobs.evaluate import REPORT_SEED
+    from mtg_envs.rl.config import load_config
     from mtg_envs.rl.envs import make_feedforward, make_single_env
     from mtg_envs.rl.evaluation import Policy, run_episodes, summarise
     from mtg_envs.rl.training import load_run
 
     folder = os.path.join(POLICIES, name)
-    config, model, normalizer, _ = load_run(folder)
-    table = config.env_kwargs.get("mtg_params", "")
+    table = load_config(os.path.join(folder, "config.toml")).env_kwargs.get("mtg_params", "")
     if table.endswith(".json") and not os.path.exists(table):
         pytest.skip(f"{name} needs the fitted table {table} (mtg-envs fit-mtg)")
+    config, model, normalizer, _ = load_run(folder)
     if config.env_id.startswith("mtg_envs/GaitRun"):
         from mtg_envs.data import subject02_running_trial
 

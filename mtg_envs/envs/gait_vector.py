@@ -3,8 +3,9 @@
 ``gym.make_vec("mtg_envs/GaitTrackMTG-v1", num_envs=N)`` (the ids' default
 ``vectorization_mode="vector_entry_point"``) builds a :class:`GaitVectorEnv`: one model
 with the MTGs and the smooth contact as MuJoCo plugins (:mod:`mtg_envs.plugin`), N
-simulations of it in :class:`mujoco.batch.Batch` (each env step one call, all N
-simulations on ``nthread`` threads, bit-identical to a loop over N MjData), and the
+simulations of it in a persistent :class:`mujoco.batch.Batch` (one MjData each; each env
+step one call, all N simulations on ``nthread`` threads, bit-identical to a loop over N
+MjData), and the
 task's observation, reward, termination and statistics on all N at once in numpy
 (:mod:`mtg_envs.envs.gait_task`, the code the single envs run).
 
@@ -76,8 +77,10 @@ class GaitVectorEnv(VectorEnv):
         self.render_mode = None
         if nthread is None:
             nthread = min(self.num_envs, os.cpu_count() or 1)
-        self.batch = Batch(env.model, self.num_envs,
-                           positive_int("nthread", nthread))
+        # persistent: one MjData per simulation, as N single envs have (nothing a step
+        # leaves in an MjData outside the state rows can pass between simulations)
+        self.batch = Batch(env.model, self.num_envs, positive_int("nthread", nthread),
+                           persistent=True)
         b = self.batch
         self._qpos, self._qvel, self._ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
         self._act = b.bind("act")

@@ -79,6 +79,19 @@ def test_seeding_is_deterministic():
     assert not np.array_equal(a.reset(seed=4)[0], oa)
 
 
+def test_simulations_created_on_threads_are_alike():
+    """The plugins' init runs on the batch's threads at once (their configuration once
+    used strtok's shared state): 16 identical simulations stay identical."""
+    for _ in range(3):
+        venv = gym.make_vec("mtg_envs/GaitTrackMTG-v1", num_envs=16, nthread=4)
+        obs, _ = venv.reset(seed=[5] * 16)
+        u = np.full((16, 14), 0.3)
+        for _ in range(10):
+            obs = venv.step(u)[0]
+        np.testing.assert_array_equal(obs, np.broadcast_to(obs[0], obs.shape))
+        venv.close()
+
+
 def test_sb3_trains_on_the_batched_env():
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv

@@ -20,6 +20,7 @@
  * model: <extension><plugin plugin="mtg_envs.contact"><instance name="..."/></plugin>.
  * With contacts disabled (<flag contact="disable"/>) it writes zeros. */
 
+#define _POSIX_C_SOURCE 200809L  /* strtok_r */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -76,7 +77,11 @@ static int configure(const mjModel* m, int instance, void* state, char* err, int
   char names[4096];
   snprintf(names, sizeof names, "%s", m->text_data + m->text_adr[text]);
   s->n = 0;
-  for (char* tok = strtok(names, " \t\n"); tok; tok = strtok(NULL, " \t\n")) {
+  /* strtok_r: MuJoCo may create the mjData of a batch (and call init) on several threads
+     at once, and strtok's hidden state would be shared between them */
+  char* rest = NULL;
+  const char* sep = " \t\n";
+  for (char* tok = strtok_r(names, sep, &rest); tok; tok = strtok_r(NULL, sep, &rest)) {
     if (s->n == MAX_SPHERES) FAIL("more than %d contact spheres", MAX_SPHERES);
     int site = mj_name2id(m, mjOBJ_SITE, tok);
     if (site < 0 || m->site_type[site] != mjGEOM_SPHERE)

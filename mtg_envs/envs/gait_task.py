@@ -44,10 +44,7 @@ class GaitTask:
                  reference_steps, height_range, max_tilt, max_pose, max_tx,
                  reset_noise_scale):
         self.ref = ref
-        self.weights = reward_weights
         self.effort_weight, self.assist_weight = effort_weight, assist_weight
-        self.height_range, self.max_tilt = height_range, max_tilt
-        self.max_pose, self.max_tx = max_pose, max_tx
         self.reset_noise_scale = reset_noise_scale
         self.joint_qpos = np.array([model.joint(j).qposadr[0] for j in JOINTS])
         self.joint_dofs = np.array([model.joint(j).dofadr[0] for j in JOINTS])

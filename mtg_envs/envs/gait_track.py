@@ -332,9 +332,12 @@ class _GaitTrackEnv(MTGMujocoEnv):
         return self._last_obs, float(reward[0]), terminated, truncated, info
 
     def _residual_ctrl(self, action_tail):
+        """The pelvis residuals' controls (N, N, N m) and their mean square, for one action
+        tail or a batch of them (zeros without assist)."""
         if not self._assist:
-            return np.zeros(3), 0.0
-        return action_tail * self._residual_peak, float(mean_square(action_tail))
+            batch = np.shape(action_tail)[:-1]
+            return np.zeros(batch + (3,)), np.zeros(batch)
+        return action_tail * self._residual_peak, mean_square(action_tail)
 
 
 def _settings(names: dict) -> dict:
@@ -370,7 +373,7 @@ class GaitTrackTorqueEnv(_GaitTrackEnv, utils.EzPickle):
     def _apply(self, action):
         residual, res_effort = self._residual_ctrl(action[7:])
         self._simulate(self._ids, np.concatenate([action[:7] * self.peak_torque, residual]))
-        return float(mean_square(action[:7])), res_effort
+        return float(mean_square(action[:7])), float(res_effort)
 
     def _joint_torque(self):
         return self._actuated_joint_torque()
@@ -428,7 +431,7 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
         n = self.n_mtg
         residual, res_effort = self._residual_ctrl(action[n:])
         self._simulate(self._residual_ids, residual, action[:n])
-        return float(mean_square(self.activation)), res_effort
+        return float(mean_square(self.activation)), float(res_effort)
 
     def _joint_torque(self):
         tau = self._actuated_joint_torque()

@@ -158,10 +158,8 @@ class GaitVectorEnv(VectorEnv):
         """Write the actions into the simulations' ctrl; the (effort, assist) mean squares."""
         env = self.template
         n = env.n_mtg
-        tail = actions[:, n:] if n else actions[:, 7:]
-        assist = mean_square(tail) if env.assist else np.zeros(self.num_envs)
-        if env.assist:
-            self._ctrl[:, env._residual_ids] = tail * env._residual_peak
+        self._ctrl[:, env._residual_ids], assist = env._residual_ctrl(
+            actions[:, n:] if n else actions[:, 7:])
         if n:
             self._excitation[:] = actions[:, :n]
             self._ctrl[:, self._mtg._ctrl] = self._excitation

@@ -152,6 +152,11 @@ class _PendulumEnv(MTGMujocoEnv):
         return base
 
     @property
+    def time_left(self) -> float:
+        """Time to the end of the episode, s (the observation's ``time_left``)."""
+        return self._steps_left * self.dt
+
+    @property
     def task(self) -> dict:
         """The current episode's ``q_ini``, ``q_fin`` (rad) and ``horizon`` (s)."""
         return dict(self._episode)
@@ -185,8 +190,7 @@ class _PendulumEnv(MTGMujocoEnv):
         return {"task": self.task}
 
     def _get_obs(self):
-        obs = [self.data.qpos[0], self.data.qvel[0], self._episode["q_fin"],
-               self._steps_left * self.dt]
+        obs = [self.data.qpos[0], self.data.qvel[0], self._episode["q_fin"], self.time_left]
         if self.observation_structure["activation"]:
             obs = np.concatenate([obs, self.activation])
         return np.asarray(obs, dtype=np.float64)

@@ -8,7 +8,7 @@
 
 from .pendulum import predict
 from .tracking import COST_FUNCTIONS, TrackingData, track
-from .transcription import SCHEMES, Problem, Solution, solve
+from .transcription import SCHEMES, Problem, Solution, Transcription, solve, transcribe
 
 __all__ = ["predict", "COST_FUNCTIONS", "TrackingData", "track", "SCHEMES", "Problem",
-           "Solution", "solve"]
+           "Solution", "Transcription", "solve", "transcribe"]

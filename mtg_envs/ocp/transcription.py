@@ -268,6 +268,16 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
     The problem and options are checked first (:func:`check_problem`): a degenerate
     problem raises ``ValueError`` instead of "solving".
     """
+    return transcribe(problem, scheme, tol, max_iter, print_level, linear_solver,
+                      ipopt_options).solve()
+
+
+def transcribe(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
+               max_iter: int = 1000, print_level: int = 0, linear_solver: str = "mumps",
+               ipopt_options: dict | None = None) -> Transcription:
+    """``problem`` as an NLP and its IPOPT solver, built once (arguments as :func:`solve`):
+    :meth:`Transcription.solve` solves it, again and again, with other fixed initial and
+    final states and initial guesses (a controller that re-solves from each state)."""
     t0 = time.perf_counter()
     checks.choice("scheme", scheme, SCHEMES)
     checks.solver_options(tol, max_iter, print_level, linear_solver, ipopt_options)
@@ -310,7 +320,7 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
         per_point[0].append(Us[:, 0] - sum(e[j] * Us[:, 1 + j] for j in range(RADAU_DEGREE)))
     cons = [c for group in per_point for c in group]
     n_cons = sum(c.numel() for c in cons)
-    lbg = ubg = np.zeros(n_cons)
+    lbg = np.zeros(n_cons)  # equality constraints: ubg = lbg
 
     def bounds(b, n):
         lo, hi = (np.broadcast_to(np.asarray(v, float), (npts, n)).copy() for v in b)
@@ -318,6 +328,7 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
 
     xlo, xhi = bounds(problem.x_bounds, nx)
     ulo, uhi = bounds(problem.u_bounds, nu)
+    box = (xlo.copy() / xs, xhi.copy() / xs)  # the state bounds before the ends are fixed
     for fixed, idx in ((problem.x_initial, 0), (problem.x_final, npts - 1)):
         if fixed is not None:
             fixed = np.asarray(fixed, float)
@@ -352,32 +363,101 @@ def solve(problem: Problem, scheme: str = "hermite-simpson", tol: float = 1e-6,
     opts.update({f"ipopt.{k}": v for k, v in (ipopt_options or {}).items()})
     solver = ca.nlpsol("ocp", "ipopt", nlp, opts)
     setup = time.perf_counter() - t0
-    t1 = time.perf_counter()
-    sol = solver(x0=np.concatenate([np.ravel(v) for v in w0]),
-                 lbx=np.concatenate([np.ravel(v) for v in lbw]),
-                 ubx=np.concatenate([np.ravel(v) for v in ubw]),
-                 lbg=lbg, ubg=ubg)
-    solve_s = time.perf_counter() - t1
-    stats = solver.stats()
-    wopt = np.asarray(sol["x"]).ravel()
-    xu = wopt[:(nx + nu) * npts].reshape(npts, nx + nu)
-    x_sol, u_sol = xu[:, :nx] * xs, xu[:, nx:] * us
-    T = float(wopt[-1]) if free_T else float(problem.T)
-    status = stats.get("return_status", "unknown")
-    out = Solution(success=bool(stats.get("success", False)), status=status,
-                   iterations=int(stats.get("iter_count", -1)), setup_s=setup, solve_s=solve_s,
-                   cost=float(sol["f"]), t=s * T, node=node, x=x_sol, u=u_sol, T=T,
-                   collocated=collocated)
-    # where the solve's time went (s): IPOPT's own work, mostly the linear solver, is
-    # the total less the function evaluations
-    out.extra["timings"] = {k[7:]: float(v) for k, v in stats.items()
-                            if k.startswith("t_wall_") and isinstance(v, (int, float))}
-    regs = stats.get("iterations", {}).get("regularization_size", [])
-    out.extra["regularised_iterations"] = int(sum(1 for r in regs if r > 0))
-    for name, fun in problem.outputs.items():
-        out.extra[name] = np.array([np.asarray(fun(x_sol[i], u_sol[i], P[i])).ravel()
-                                    for i in range(npts)])
-    if g is not None:  # at the points where the path constraints are imposed
-        out.extra["path_residual"] = np.array([np.asarray(g(x_sol[i], u_sol[i], P[i])).ravel()
-                                               for i in np.flatnonzero(collocated)])
-    return out
+    return Transcription(problem, solver, setup, np.concatenate([np.ravel(v) for v in w0]),
+                         np.concatenate([np.ravel(v) for v in lbw]),
+                         np.concatenate([np.ravel(v) for v in ubw]), lbg, s, node,
+                         collocated, P, xs, us, free_T, box)
+
+
+class Transcription:
+    """A transcribed :class:`Problem` with its solver (from :func:`transcribe`).
+
+    :meth:`solve` runs IPOPT from the problem's initial guess, or from ``guess``, with the
+    problem's fixed ends or others (``x_initial``/``x_final``, NaN = free, as in
+    :class:`Problem`); the NLP is not rebuilt. ``t_fraction`` are the points' fractions of
+    the horizon, ``node`` the mesh nodes among them.
+    """
+
+    def __init__(self, problem, solver, setup_s, w0, lbw, ubw, lbg, s, node, collocated, P,
+                 xs, us, free_T, box):
+        self.problem, self.solver, self.setup_s = problem, solver, setup_s
+        self._w0, self._lbw, self._ubw, self._lbg = w0, lbw, ubw, lbg
+        self.t_fraction, self.node, self.collocated, self._P = s, node, collocated, P
+        self._xs, self._us, self._free_T = xs, us, free_T
+        self.nx, self.nu = problem.f.size1_in(0), problem.f.size1_in(1)
+        self._box, self._solves = box, 0
+
+    def _fix(self, lbw, ubw, point, value, name):
+        """Fix the state at ``point`` to ``value`` (NaN: free within the state bounds)."""
+        value = np.asarray(value, float).ravel()
+        if value.shape != (self.nx,):
+            raise ValueError(f"{name} must have {self.nx} values (NaN for free), got "
+                             f"{value.shape}")
+        box_lo, box_hi = self._box[0][point], self._box[1][point]
+        free = np.isnan(value)
+        x = value / self._xs
+        out = ~free & ((x < box_lo - 1e-12) | (x > box_hi + 1e-12))
+        if out.any():
+            j = int(np.flatnonzero(out)[0])
+            raise ValueError(f"{name}[{j}] = {value[j]:g} is outside the state bounds "
+                             f"[{box_lo[j] * self._xs[j]:g}, {box_hi[j] * self._xs[j]:g}]")
+        k = point * (self.nx + self.nu)
+        lbw[k:k + self.nx] = np.where(free, box_lo, x)
+        ubw[k:k + self.nx] = np.where(free, box_hi, x)
+
+    def solve(self, x_initial=None, x_final=None, guess=None) -> Solution:
+        """Solve; ``x_initial``/``x_final`` replace the problem's fixed ends (NaN = free),
+        ``guess`` = ``(x, u)`` at the points (``(n_points, nx)``, ``(n_points, nu)``; with a
+        free final time ``(x, u, T)``) replaces its initial guess."""
+        t1 = time.perf_counter()
+        nx, nu, npts = self.nx, self.nu, len(self.t_fraction)
+        lbw, ubw, w0 = self._lbw.copy(), self._ubw.copy(), self._w0.copy()
+        if x_initial is not None:
+            self._fix(lbw, ubw, 0, x_initial, "x_initial")
+        if x_final is not None:
+            self._fix(lbw, ubw, npts - 1, x_final, "x_final")
+        if guess is not None:
+            gx, gu = (np.asarray(v, float) for v in guess[:2])
+            if gx.shape != (npts, nx) or gu.shape != (npts, nu):
+                raise ValueError(f"guess must be x {(npts, nx)} and u {(npts, nu)} at the "
+                                 f"points, got {gx.shape} and {gu.shape}")
+            w0[:(nx + nu) * npts] = np.hstack([gx / self._xs, gu / self._us]).ravel()
+            if self._free_T and len(guess) > 2:
+                w0[-1] = float(guess[2])
+        w0 = np.clip(w0, lbw, ubw)
+        sol = self.solver(x0=w0, lbx=lbw, ubx=ubw, lbg=self._lbg, ubg=self._lbg)
+        solve_s = time.perf_counter() - t1
+        return self._solution(sol, solve_s)
+
+    def _solution(self, sol, solve_s) -> Solution:
+        problem, solver, P = self.problem, self.solver, self._P
+        nx, nu, npts = self.nx, self.nu, len(self.t_fraction)
+        xs, us, free_T = self._xs, self._us, self._free_T
+        s, node, collocated, g = self.t_fraction, self.node, self.collocated, problem.g
+        setup = self.setup_s if self._solves == 0 else 0.0  # the first solve carries it
+        self._solves += 1
+        stats = solver.stats()
+        wopt = np.asarray(sol["x"]).ravel()
+        xu = wopt[:(nx + nu) * npts].reshape(npts, nx + nu)
+        x_sol, u_sol = xu[:, :nx] * xs, xu[:, nx:] * us
+        T = float(wopt[-1]) if free_T else float(problem.T)
+        status = stats.get("return_status", "unknown")
+        out = Solution(success=bool(stats.get("success", False)), status=status,
+                       iterations=int(stats.get("iter_count", -1)), setup_s=setup, solve_s=solve_s,
+                       cost=float(sol["f"]), t=s * T, node=node, x=x_sol, u=u_sol, T=T,
+                       collocated=collocated)
+        # where the solve's time went (s): IPOPT's own work, mostly the linear solver, is
+        # the total less the function evaluations
+        out.extra["timings"] = {k[7:]: float(v) for k, v in stats.items()
+                                if k.startswith("t_wall_") and isinstance(v, (int, float))}
+        regs = stats.get("iterations", {}).get("regularization_size", [])
+        out.extra["regularised_iterations"] = int(sum(1 for r in regs if r > 0))
+        # outputs at every point in one call of each function (mapped over the points)
+        Pm = ca.horzcat(*P)
+        for name, fun in problem.outputs.items():
+            out.extra[name] = np.asarray(fun.map(npts)(x_sol.T, u_sol.T, Pm)).T.reshape(npts, -1)
+        if g is not None:  # at the points where the path constraints are imposed
+            idx = np.flatnonzero(collocated)
+            out.extra["path_residual"] = np.asarray(g.map(len(idx))(
+                x_sol[idx].T, u_sol[idx].T, Pm[:, idx.tolist()])).T.reshape(len(idx), -1)
+        return out

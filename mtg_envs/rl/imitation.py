@@ -1,24 +1,36 @@
 """Learning from the optimal control: DAgger with a model-based expert before RL.
 
-A configuration's ``[imitation]`` table (``expert = "tvlqr"``) makes :func:`pretrain`
-run before the algorithm learns: the expert is :class:`mtg_envs.control.CycleLQR` around
-the periodic contact-tracking optimum of the env's cycle, which answers from any state
-the policy visits. DAgger (Ross et al. 2011): iteration 0 plays the expert; iteration
-``i`` plays, at each step, the expert's action with probability ``beta ** i`` and the
-policy's otherwise, and every visited state is labelled with the expert's action; the
-policy's action mean is fitted to all labels so far (mean squared error on the
-normalised observations, the observation statistics updated from the visited states).
+A configuration's ``[imitation]`` table makes :func:`pretrain` run before the algorithm
+learns. The expert answers from any state the policy visits:
+
+* ``expert = "tvlqr"`` (gait envs): :class:`mtg_envs.control.CycleLQR` around the
+  periodic contact-tracking optimum of the env's cycle;
+* ``expert = "ocp"`` (pendulum envs): :class:`mtg_envs.control.PendulumOCPExpert`, the
+  fixed-horizon OCP re-solved from the visited state to the episode's goal.
+
+With ``trajectories = n`` (``ocp`` only), behaviour cloning comes first: ``n`` episodes'
+tasks drawn as the env draws them (seeded), each solved once, every step of each optimal
+trajectory a label (:meth:`~mtg_envs.control.PendulumOCPExpert.demonstration`). DAgger
+(Ross et al. 2011) follows: iteration ``i`` (counted from 1 after behaviour cloning, from
+0 without it) plays, at each step, the expert's action with probability ``beta ** i``
+and the policy's otherwise, perturbed by Gaussian noise of std ``noise`` (agent units;
+DART, Laskey et al. 2017: states beside the expert's path), and labels every visited
+state with the expert's action; the policy's action mean is fitted to all labels so far
+(mean squared error on the normalised observations, the observation statistics updated
+from the labelled states). Labels are mapped into the agent's action units through the
+env's wrappers (``RescaleAction``, :class:`~mtg_envs.rl.envs.ReciprocalActivation`).
 The observation statistics are frozen at the imitation's (the policy was fitted on them),
 the policy's exploration noise is set to ``log_std`` before fine-tuning, and for
 the first ``critic_warmup`` env steps of it only the value function learns (the actor's
 parameters frozen, :func:`critic_warmup`): a fresh critic's advantages are noise, and
 PPO's first updates on them can undo the imitation (docs: rl).
 
-Keys: ``iterations`` (4), ``steps`` (env steps per iteration, 20000), ``beta`` (0.5),
-``epochs`` (20), ``batch_size`` (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0),
-``critic_warmup`` (env steps, 0: none).
+Keys: ``expert`` ("tvlqr"), ``trajectories`` (0), ``iterations`` (4), ``steps`` (env steps
+per iteration, 20000), ``beta`` (0.5), ``noise`` (0.0), ``epochs`` (20), ``batch_size``
+(256), ``learning_rate`` (1e-3), ``log_std`` (-2.0), ``critic_warmup`` (env steps, 0: none).
 The imitation's env steps count as training steps (the learning curve's x axis starts
-after them) and its wall time, expert calls included, as the run's.
+after them), and its wall time, every expert solve included, as the run's; the
+demonstrations' OCP solves are no env steps and are reported apart (``stats``).
 """
 
 from __future__ import annotations
@@ -27,8 +39,11 @@ import time
 
 import numpy as np
 
-DEFAULTS = {"expert": "tvlqr", "iterations": 4, "steps": 20_000, "beta": 0.5, "epochs": 20,
-            "batch_size": 256, "learning_rate": 1e-3, "log_std": -2.0, "critic_warmup": 0}
+DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "steps": 20_000,
+            "beta": 0.5, "noise": 0.0, "epochs": 20, "batch_size": 256, "learning_rate": 1e-3,
+            "log_std": -2.0, "critic_warmup": 0}
+#: Experts by name, and the env family each serves.
+EXPERTS = {"tvlqr": "gait", "ocp": "pendulum"}
 
 
 def check(table: dict, where: str) -> None:
@@ -37,85 +52,179 @@ def check(table: dict, where: str) -> None:
     if unknown:
         raise ValueError(f"{where}: [imitation] keys are {sorted(DEFAULTS)}, got "
                          f"{sorted(unknown)}")
-    if table.get("expert", "tvlqr") != "tvlqr":
-        raise ValueError(f"{where}: [imitation] expert must be \"tvlqr\"")
-    for key in ("iterations", "steps", "epochs", "batch_size", "critic_warmup"):
+    expert = table.get("expert", "tvlqr")
+    if expert not in EXPERTS:
+        raise ValueError(f"{where}: [imitation] expert must be one of {sorted(EXPERTS)}, got "
+                         f"{expert!r}")
+    if table.get("trajectories", 0) and expert != "ocp":
+        raise ValueError(f"{where}: [imitation] trajectories (behaviour cloning on OCP "
+                         "solutions) needs expert = \"ocp\"")
+    for key in ("trajectories", "iterations", "steps", "epochs", "batch_size", "critic_warmup"):
         v = table.get(key, DEFAULTS[key])
-        low = 0 if key == "critic_warmup" else 1
+        low = 0 if key in ("critic_warmup", "trajectories") else 1
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise ValueError(f"{where}: [imitation] {key} must be a "
                              f"{'non-negative' if low == 0 else 'positive'} integer, got {v!r}")
     beta = table.get("beta", DEFAULTS["beta"])
     if not (isinstance(beta, (int, float)) and 0 <= beta <= 1):
         raise ValueError(f"{where}: [imitation] beta must be in [0, 1], got {beta!r}")
+    noise = table.get("noise", DEFAULTS["noise"])
+    if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
+        raise ValueError(f"{where}: [imitation] noise must be a non-negative std, got "
+                         f"{noise!r}")
 
 
-def _to_agent(env, base):
-    """The map from the base env's action units to the agent's (linear: identity or
-    RescaleAction); a residual or reciprocal wrapper has no such map."""
-    lo_b, hi_b = base.action_space.low.astype(float), base.action_space.high.astype(float)
-    lo_a, hi_a = env.action_space.low.astype(float), env.action_space.high.astype(float)
-    return lambda u: lo_a + (u - lo_b) / (hi_b - lo_b) * (hi_a - lo_a)
+def agent_action_map(env):
+    """The map from the base env's action units to the agent's, through ``env``'s
+    wrappers (``RescaleAction``: linear; :class:`ReciprocalActivation`: the net command
+    ``a_flexor - a_extensor`` per pair, exact where the pair does not co-contract; the
+    others pass actions through). ``ValueError`` for a wrapper that changes actions in
+    another way (a warm start's residual)."""
+    import gymnasium as gym
+
+    from .envs import ReciprocalActivation
+
+    chain, e = [], env
+    while isinstance(e, gym.Wrapper):
+        chain.append(e)
+        e = e.env
+    maps = []
+    for w in reversed(chain):  # innermost first
+        if isinstance(w, gym.wrappers.RescaleAction):
+            lo_b, hi_b = (np.asarray(v, float) for v in (w.env.action_space.low,
+                                                          w.env.action_space.high))
+            lo_a, hi_a = (np.asarray(v, float) for v in (w.action_space.low,
+                                                          w.action_space.high))
+            maps.append(lambda u, lo_b=lo_b, hi_b=hi_b, lo_a=lo_a, hi_a=hi_a:
+                        lo_a + (u - lo_b) / (hi_b - lo_b) * (hi_a - lo_a))
+        elif isinstance(w, ReciprocalActivation):
+            n = w.n_pairs
+            maps.append(lambda u, n=n: np.r_[u[0:2 * n:2] - u[1:2 * n:2], u[2 * n:]])
+        elif isinstance(w, gym.ActionWrapper):
+            raise ValueError(f"imitation cannot map the expert's actions through "
+                             f"{type(w).__name__}")
+
+    def to_agent(u):
+        u = np.asarray(u, float)
+        for m in maps:
+            u = m(u)
+        return u
+    return to_agent
+
+
+def _make_expert(name, env, label, log):
+    t0 = time.perf_counter()
+    family = getattr(env.unwrapped, "task_family", None)
+    if EXPERTS[name] != family:
+        raise ValueError(f"{label}: [imitation] expert {name!r} serves {EXPERTS[name]} envs, "
+                         f"not {family} envs")
+    if name == "tvlqr":
+        from ..control import CycleLQR
+
+        expert = CycleLQR.from_ocp(env)
+        log(f"{label} imitation: expert built in {time.perf_counter() - t0:.1f} s (OCP "
+            f"{expert.result.mean_q_rmse_deg:.2f} deg)")
+    else:
+        from ..control import PendulumOCPExpert
+
+        expert = PendulumOCPExpert(env)
+    return expert
+
+
+def _demonstrations(expert, env, n, seed, to_agent, label, log):
+    """Observations and agent actions of ``n`` OCP solutions from the env's reset states."""
+    obs, act = [], []
+    t0 = time.perf_counter()
+    for k in range(n):
+        env.reset(seed=seed + k)
+        expert.reset()
+        o, a = expert.demonstration()
+        obs.append(o)
+        act.append(np.array([to_agent(u) for u in a]))
+        if (k + 1) % max(1, n // 5) == 0:
+            log(f"{label} behaviour cloning: {k + 1}/{n} OCP solutions "
+                f"({time.perf_counter() - t0:.0f} s)")
+    return np.concatenate(obs), np.concatenate(act)
 
 
 def pretrain(model, venv, config, seed: int, log=print) -> dict:
-    """DAgger on ``model``'s policy (see the module doc); returns the statistics."""
+    """Behaviour cloning and DAgger on ``model``'s policy (see the module doc); returns
+    the statistics."""
     import torch
 
-    from ..control import CycleLQR
     from .envs import make_single_env
 
     opts = {**DEFAULTS, **config.imitation}
-    if config.warm_start or config.action_wrapper:
+    if config.warm_start:
         raise ValueError(f"{config.name}: [imitation] needs the env's own actions (no "
-                         "[warm_start] residual, no action_wrapper)")
+                         "[warm_start] residual)")
+    label = f"[{config.name} seed {seed}]"
     t0 = time.perf_counter()
     env = make_single_env(config)
-    base = env.unwrapped
+    to_agent = agent_action_map(env)
     env.reset(seed=seed)
-    expert = CycleLQR.from_ocp(env)
-    to_agent = _to_agent(env, base)
-    log(f"[{config.name} seed {seed}] imitation: expert built in "
-        f"{time.perf_counter() - t0:.1f} s (OCP {expert.result.mean_q_rmse_deg:.2f} deg)")
+    expert = _make_expert(opts["expert"], env, label, log)
     rng = np.random.default_rng(seed)
     policy = model.policy
     params = (list(policy.features_extractor.parameters())
               + list(policy.mlp_extractor.policy_net.parameters())
               + list(policy.action_net.parameters()))
     optim = torch.optim.Adam(params, lr=opts["learning_rate"])
+    low, high = env.action_space.low, env.action_space.high
     obs_all, act_all = [], []
     steps, episodes, episode_seed = 0, 0, seed
     stats = {"iterations": []}
+
+    def fit(X_new, what):
+        X = np.concatenate(obs_all)
+        Y = np.clip(np.concatenate(act_all).astype(np.float32), low, high)
+        if hasattr(venv, "obs_rms"):
+            venv.obs_rms.update(X_new)
+        Xn = venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X
+        loss = _fit(policy, optim, Xn, Y, opts["epochs"], opts["batch_size"], rng)
+        log(f"{label} imitation {what}: {len(X)} labelled states, action MSE {loss:.4g}")
+        return len(X), loss
+
+    first = 0
+    if opts["trajectories"]:
+        X, Y = _demonstrations(expert, env, opts["trajectories"], 10_000_000 + seed,
+                               to_agent, label, log)
+        obs_all.append(X)
+        act_all.append(Y)
+        n, loss = fit(X, f"behaviour cloning on {opts['trajectories']} OCP solutions")
+        stats["behaviour_cloning"] = {"solutions": opts["trajectories"], "samples": n,
+                                      "loss": loss, "wall_s": time.perf_counter() - t0}
+        first = 1
     for it in range(opts["iterations"]):
-        beta = opts["beta"] ** it
+        beta = opts["beta"] ** (it + first)
         obs, _ = env.reset(seed=episode_seed)
+        _reset(expert)
         episode_seed += 1
+        X_it, Y_it = [], []
         for _ in range(opts["steps"]):
-            u_exp = expert()
+            u_exp = to_agent(expert())
             if rng.random() < beta:
-                action = to_agent(u_exp)
+                action = u_exp
             else:
                 nobs = venv.normalize_obs(obs) if hasattr(venv, "normalize_obs") else obs
                 action = model.predict(nobs, deterministic=True)[0]
-            obs_all.append(obs)
-            act_all.append(to_agent(u_exp))
+            if opts["noise"] > 0:
+                action = np.clip(action + rng.normal(0.0, opts["noise"], np.shape(action)),
+                                 low, high)
+            X_it.append(obs)
+            Y_it.append(u_exp)
             obs, _, terminated, truncated, _ = env.step(action)
             steps += 1
             if terminated or truncated:
                 episodes += 1
                 obs, _ = env.reset(seed=episode_seed)
+                _reset(expert)
                 episode_seed += 1
-        X = np.array(obs_all)
-        Y = np.clip(np.array(act_all, dtype=np.float32), env.action_space.low,
-                    env.action_space.high)
-        if hasattr(venv, "obs_rms"):
-            venv.obs_rms.update(X[-opts["steps"]:])
-        Xn = venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X
-        loss = _fit(policy, optim, Xn, Y, opts["epochs"], opts["batch_size"], rng)
-        stats["iterations"].append({"beta": beta, "samples": len(X), "loss": loss,
+        obs_all.append(np.array(X_it))
+        act_all.append(np.array(Y_it))
+        n, loss = fit(obs_all[-1], f"{it + 1}/{opts['iterations']} (beta {beta:.3g})")
+        stats["iterations"].append({"beta": beta, "samples": n, "loss": loss,
                                     "episodes_ended": episodes})
-        log(f"[{config.name} seed {seed}] imitation {it + 1}/{opts['iterations']}: beta "
-            f"{beta:.3g}, {len(X)} labelled states, action MSE {loss:.4g}")
         episodes = 0
     with torch.no_grad():
         policy.log_std.fill_(float(opts["log_std"]))
@@ -125,6 +234,12 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
     stats.update({"steps": steps, "wall_s": time.perf_counter() - t0,
                   "expert": {k: float(v) for k, v in expert.stats.items()}})
     return stats
+
+
+def _reset(expert) -> None:
+    reset = getattr(expert, "reset", None)
+    if reset is not None:
+        reset()
 
 
 def freeze_observation_statistics(venv) -> None:

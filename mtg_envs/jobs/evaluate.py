@@ -12,6 +12,10 @@ For each run or policy folder: deterministic episodes on the evaluation environm
   reach the time limit and the gait cycles walked. The two problems differ: the OCP
   prescribes the measured GRF, the environment simulates contact.
 
+``random_tasks = n`` (goal-conditioned pendulum configurations): ``n`` episodes whose start
+and goal the env draws from its ``task_range`` (seeded), instead of the configuration's
+evaluation tasks; reported with the mean and the worst cost ratio.
+
 Folders of the same configuration (seeds) are summarised together (mean and spread
 over seeds). Writes ``<out>/<config>/evaluation.json`` (figures only: no trajectories)
 and PNG figures (trajectories beside the OCP's, learning curves from ``eval.csv``).
@@ -34,21 +38,29 @@ from ..rl.report import (aggregate, gait_target, print_group, results_markdown,
 from ..rl.training import REPORT_SEED
 
 
-def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED):
-    """Records, summary and OCP comparison of one run folder."""
+def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED, random_tasks=None):
+    """Records, summary and OCP comparison of one run folder (``random_tasks``: see the
+    module doc)."""
     from ..rl.envs import make_feedforward, make_single_env
     from ..rl.evaluation import Policy, run_episodes, summarise
     from ..rl.training import load_run
 
     config, model, normalizer, info = load_run(run_dir)
     env = make_single_env(config, evaluation=True, feedforward=make_feedforward(config))
-    n = episodes or max(config.eval_episodes, len(config.eval_tasks) or 1)
+    family, kind = env_kinds(config.env_id)
+    if random_tasks:
+        if family != "pendulum" or not config.eval_kwargs().get("task_range"):
+            raise ValueError(f"{run_dir}: random tasks need a goal-conditioned pendulum "
+                             f"configuration (task_range), not {config.name}")
+        n, options_list = random_tasks, None
+    else:
+        n = episodes or max(config.eval_episodes, len(config.eval_tasks) or 1)
+        options_list = config.eval_tasks or None
     records = run_episodes(Policy(model, normalizer), env, n, seed=seed,
-                           options_list=config.eval_tasks or None)
+                           options_list=options_list)
     result = {"run": run_dir, "config": config.name, "env_id": config.env_id,
               "seed": info.get("seed"), "timesteps": info.get("timesteps"),
               "train_wall_s": info.get("wall_s"), "summary": summarise(records)}
-    family, kind = env_kinds(config.env_id)
     result["family"] = family
     if family == "pendulum":
         per_task = []
@@ -62,6 +74,10 @@ def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED):
                              "final_velocity": r["final_velocity"]})
         result["tasks"] = per_task
         result["mean_cost_ratio"] = float(np.mean([t["ratio"] for t in per_task]))
+        result["worst_cost_ratio"] = float(np.max([t["ratio"] for t in per_task]))
+        result["max_abs_final_angle_error_deg"] = float(
+            np.max([abs(t["final_angle_error_deg"]) for t in per_task]))
+        result["task_set"] = f"{n} random tasks" if random_tasks else "evaluation tasks"
         note = same_problem_note(config)
         if note:
             result["note"] = note
@@ -87,7 +103,7 @@ def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED):
 
 
 def run_evaluation(run_dirs, episodes=None, out_dir="out/evaluate", seed=REPORT_SEED,
-                   figures=True):
+                   figures=True, random_tasks=None):
     """Evaluate folders, print per-configuration tables, write JSON and figures."""
     for d in run_dirs:
         if not os.path.isdir(d):
@@ -97,7 +113,7 @@ def run_evaluation(run_dirs, episodes=None, out_dir="out/evaluate", seed=REPORT_
                 raise ValueError(f"{d}: no {f} (not a finished run or policy folder)")
     groups = defaultdict(list)
     for d in run_dirs:
-        result, records, config = evaluate_run(d, episodes, seed)
+        result, records, config = evaluate_run(d, episodes, seed, random_tasks)
         groups[config.name].append((result, records, config, d))
     summary = {}
     for name, items in groups.items():

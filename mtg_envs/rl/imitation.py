@@ -182,8 +182,10 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
             venv.obs_rms.update(X_new)
         Xn = venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X
         loss = _fit(policy, optim, Xn, Y, opts["epochs"], opts["batch_size"], rng)
-        log(f"{label} imitation {what}: {len(X)} labelled states, action MSE {loss:.4g}")
-        return len(X), loss
+        spread = float(np.mean(Y.var(axis=0)))  # the MSE of predicting the mean label
+        log(f"{label} imitation {what}: {len(X)} labelled states, action MSE {loss:.4g} "
+            f"(labels' variance {spread:.4g})")
+        return len(X), loss, spread
 
     first = 0
     if opts["trajectories"]:
@@ -191,9 +193,10 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
                                to_agent, label, log)
         obs_all.append(X)
         act_all.append(Y)
-        n, loss = fit(X, f"behaviour cloning on {opts['trajectories']} OCP solutions")
+        n, loss, spread = fit(X, f"behaviour cloning on {opts['trajectories']} OCP solutions")
         stats["behaviour_cloning"] = {"solutions": opts["trajectories"], "samples": n,
-                                      "loss": loss, "wall_s": time.perf_counter() - t0}
+                                      "loss": loss, "label_variance": spread,
+                                      "wall_s": time.perf_counter() - t0}
         first = 1
     for it in range(opts["iterations"]):
         beta = opts["beta"] ** (it + first)
@@ -222,9 +225,9 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
                 episode_seed += 1
         obs_all.append(np.array(X_it))
         act_all.append(np.array(Y_it))
-        n, loss = fit(obs_all[-1], f"{it + 1}/{opts['iterations']} (beta {beta:.3g})")
+        n, loss, spread = fit(obs_all[-1], f"{it + 1}/{opts['iterations']} (beta {beta:.3g})")
         stats["iterations"].append({"beta": beta, "samples": n, "loss": loss,
-                                    "episodes_ended": episodes})
+                                    "label_variance": spread, "episodes_ended": episodes})
         episodes = 0
     with torch.no_grad():
         policy.log_std.fill_(float(opts["log_std"]))

@@ -64,7 +64,11 @@ def aggregate(results):
            "timesteps": stats([r["timesteps"] for r in results]),
            "train_wall_min": stats([(r["train_wall_s"] or 0) / 60 for r in results])}
     if out["family"] == "pendulum":
+        out["task_set"] = results[0].get("task_set", "evaluation tasks")
         out["cost_ratio"] = stats([r["mean_cost_ratio"] for r in results])
+        out["worst_cost_ratio"] = stats([r.get("worst_cost_ratio") for r in results])
+        out["max_abs_final_angle_error_deg"] = stats(
+            [r.get("max_abs_final_angle_error_deg") for r in results])
         out["abs_final_angle_error_deg"] = stats(
             [np.mean([abs(t["final_angle_error_deg"]) for t in r["tasks"]]) for r in results])
         out["abs_final_velocity"] = stats(
@@ -100,14 +104,24 @@ def print_group(name, results, agg):
           f"{agg['timesteps']['mean']:.0f} steps, "
           f"{agg['train_wall_min']['mean']:.1f} min of training each")
     if agg["family"] == "pendulum":
-        print(f"  {'task':<14}{'RL cost / OCP optimum':>24}")
-        for label, st in agg["per_task_ratio"].items():
-            print(f"  {label:<14}{st['mean']:>16.4f} +- {st['std']:.4f}")
+        random = agg["task_set"] != "evaluation tasks"
+        if not random:
+            print(f"  {'task':<14}{'RL cost / OCP optimum':>24}")
+            for label, st in agg["per_task_ratio"].items():
+                print(f"  {label:<14}{st['mean']:>16.4f} +- {st['std']:.4f}")
         for r in results:
+            if random:
+                print(f"    seed {r['seed']}: {agg['task_set']}: cost ratio mean "
+                      f"{r['mean_cost_ratio']:.4f}, worst {r['worst_cost_ratio']:.4f}; "
+                      f"|final angle error| max {r['max_abs_final_angle_error_deg']:.2f} deg")
+                continue
             for t in r["tasks"]:
                 print(f"    seed {r['seed']}: {t['rl_cost']:.4f} / {t['ocp_cost']:.4f} "
                       f"= {t['ratio']:.4f}; final angle error {t['final_angle_error_deg']:+.2f}"
                       f" deg, velocity {t['final_velocity']:+.3f} rad/s")
+        print(f"  worst cost ratio {agg['worst_cost_ratio']['mean']:.4f}; max |final angle "
+              f"error| {agg['max_abs_final_angle_error_deg']['mean']:.2f} deg (means over "
+              "the seeds)")
         print(f"  mean cost ratio {agg['cost_ratio']['mean']:.4f} +- "
               f"{agg['cost_ratio']['std']:.4f}; mean |final angle error| "
               f"{agg['abs_final_angle_error_deg']['mean']:.2f} deg")
@@ -173,7 +187,14 @@ def results_markdown(summary) -> str:
         a = doc["aggregate"]
         runs = f"{len(a['seeds'])} ({', '.join(map(str, a['seeds']))})"
         budget = f"{a['timesteps']['mean'] / 1e6:.2g}M, {pm(a['train_wall_min'], '{:.0f}')} min"
-        if a["family"] == "pendulum":
+        if a["family"] == "pendulum" and a.get("task_set", "evaluation tasks") != \
+                "evaluation tasks":
+            tasks = (f"{a['task_set']}: mean {pm(a['cost_ratio'])}, worst "
+                     f"{pm(a['worst_cost_ratio'])}")
+            pend.append(f"| {name} | {tasks} | {pm(a['abs_final_angle_error_deg'], '{:.2f}')} "
+                        f"(max {pm(a['max_abs_final_angle_error_deg'], '{:.2f}')}) "
+                        f"| {pm(a['abs_final_velocity'], '{:.3f}')} | {runs} | {budget} |")
+        elif a["family"] == "pendulum":
             tasks = "; ".join(f"{k}: {pm(v)}" for k, v in a["per_task_ratio"].items())
             pend.append(f"| {name} | {tasks} | {pm(a['abs_final_angle_error_deg'], '{:.2f}')} "
                         f"| {pm(a['abs_final_velocity'], '{:.3f}')} | {runs} | {budget} |")

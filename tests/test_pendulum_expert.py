@@ -1,0 +1,147 @@
+"""The pendulum's OCP as an expert: re-solvable transcriptions, the feedback expert, and
+behaviour cloning / DAgger from it (mtg_envs.control.pendulum_expert, mtg_envs.rl.imitation)."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import mtg_envs  # noqa: F401  (registers the envs)
+from mtg_envs.ocp.pendulum import build
+from mtg_envs.ocp.transcription import solve, transcribe
+
+
+def test_a_transcription_re_solves_with_other_ends_as_a_fresh_solve():
+    nlp = transcribe(build("TD", 0.0, 0.0, intervals=30, final_time=0.6))
+    # from a moving start (q, qdot) to rest at the goal, warm-started or not
+    x0, xf = [-1.0, 0.5], [-0.4, 0.0]
+    fresh_problem = build("TD", -1.0, -0.4, intervals=30, final_time=0.6)
+    fresh_problem.x_initial = np.array(x0)
+    fresh = solve(fresh_problem)
+    again = nlp.solve(x_initial=x0, x_final=xf)
+    assert fresh.success and again.success
+    assert again.cost == pytest.approx(fresh.cost, rel=1e-6)
+    np.testing.assert_allclose(again.x[0], x0)
+    np.testing.assert_allclose(again.x[-1], xf, atol=1e-9)
+    warm = nlp.solve(x_initial=x0, x_final=xf, guess=(again.x, again.u))
+    assert warm.cost == pytest.approx(fresh.cost, rel=1e-6)
+    assert warm.iterations < again.iterations and warm.setup_s == 0.0
+    with pytest.raises(ValueError, match="x_initial must have 2 values"):
+        nlp.solve(x_initial=[0.0])
+    with pytest.raises(ValueError, match=r"x_final\[0\] = 3 is outside the state bounds"):
+        nlp.solve(x_final=[3.0, 0.0])
+    with pytest.raises(ValueError, match="guess must be x"):
+        nlp.solve(guess=(again.x[:-1], again.u))
+
+
+def _play(env, expert, options):
+    obs, _ = env.reset(seed=0, options=options)
+    expert.reset()
+    cost, done = 0.0, False
+    while not done:
+        obs, _, term, trunc, info = env.step(expert())
+        cost += sum(v for k, v in info.items() if k.startswith("cost_"))
+        done = term or trunc
+    return cost, obs
+
+
+@pytest.mark.parametrize("kind", ["TD", "MTG"])
+def test_the_expert_plays_the_fixed_horizon_optimum_in_the_env(kind):
+    from mtg_envs.control import PendulumOCPExpert
+    from mtg_envs.ocp import predict
+
+    env_id = "mtg_envs/PendulumTorque-v1" if kind == "TD" else "mtg_envs/PendulumMTG-v1"
+    kw = {} if kind == "TD" else dict(reserve=True, smooth_fv=True)
+    env = gym.make(env_id, horizon=0.4, **kw)
+    expert = PendulumOCPExpert(env)
+    q_ini, q_fin = math.radians(-70), math.radians(-40)
+    cost, obs = _play(env, expert, {"q_ini": q_ini, "q_fin": q_fin})
+    # the OCP of the same task and horizon, solved once from rest (one interval per step)
+    opt = predict(kind, q_ini=q_ini, q_fin=q_fin, final_time=0.4, intervals=40)
+    assert cost == pytest.approx(opt.cost, rel=0.02)
+    assert abs(math.degrees(obs[0] - q_fin)) < 0.1 and abs(obs[1]) < 0.01
+    assert expert.stats["failed"] == 0 and expert.stats["solves"] >= 40
+    # one solve labels the whole episode: its first action is the expert's answer
+    env.reset(seed=0, options={"q_ini": q_ini, "q_fin": q_fin})
+    expert.reset()
+    obs_d, act_d = expert.demonstration()
+    assert obs_d.shape == (40, 4) and act_d.shape == (40, env.action_space.shape[0])
+    np.testing.assert_allclose(obs_d[0], env.unwrapped._get_obs(), atol=1e-9)
+    np.testing.assert_allclose(act_d[0], expert(), atol=1e-6)
+    np.testing.assert_allclose(obs_d[:, 3], 0.4 - 0.01 * np.arange(40), atol=1e-12)
+
+
+def test_the_expert_needs_the_ocps_problem():
+    from mtg_envs.control import PendulumOCPExpert
+
+    with pytest.raises(ValueError, match="reserve=True, smooth_fv=True"):
+        PendulumOCPExpert(gym.make("mtg_envs/PendulumMTG-v1"))
+    with pytest.raises(ValueError, match="needs a pendulum env"):
+        PendulumOCPExpert(gym.make("Pendulum-v1"))
+
+
+def test_labels_map_into_the_agents_action_units_through_the_wrappers():
+    from mtg_envs.rl.envs import ReciprocalActivation
+    from mtg_envs.rl.imitation import agent_action_map
+
+    base = gym.make("mtg_envs/PendulumMTG-v1", reserve=True, smooth_fv=True)
+    env = gym.wrappers.RescaleAction(ReciprocalActivation(base), np.float32(-1), np.float32(1))
+    to_agent = agent_action_map(env)
+    for u in ([0.3, 0.0, -4.0], [0.0, 0.8, 2.5], [0.0, 0.0, 10.0]):
+        a = to_agent(u)
+        assert env.action_space.contains(a.astype(np.float32))
+        # the wrappers map the agent's action back to the expert's
+        np.testing.assert_allclose(env.env.action(env.action(a)), u, atol=1e-6)
+
+
+def test_imitation_tables_are_checked():
+    from mtg_envs.rl.imitation import check
+
+    check({"expert": "ocp", "trajectories": 10, "noise": 0.1}, "x")
+    with pytest.raises(ValueError, match="trajectories .* needs expert = \"ocp\""):
+        check({"expert": "tvlqr", "trajectories": 10}, "x")
+    with pytest.raises(ValueError, match="expert must be one of"):
+        check({"expert": "mpc"}, "x")
+    with pytest.raises(ValueError, match="noise must be a non-negative"):
+        check({"expert": "ocp", "noise": -1}, "x")
+
+
+def test_behaviour_cloning_and_dagger_fit_the_policy_to_the_expert(tmp_path):
+    """A short run of pendulum-td-goal-dagger-ppo's pipeline on a 0.2 s horizon: the
+    imitated policy's actions on its labelled states match the expert's."""
+    from test_rl import tiny
+
+    from mtg_envs.rl.config import load_config
+    from mtg_envs.rl.training import train
+
+    cfg = load_config("pendulum-td-goal-dagger-ppo")
+    cfg = tiny(cfg, env_kwargs={**cfg.env_kwargs, "horizon": 0.2},
+               imitation={**cfg.imitation, "trajectories": 20, "iterations": 1, "steps": 100,
+                          "critic_warmup": 64, "epochs": 200})
+    run = train(cfg, seed=1, run_dir=str(tmp_path / "run"))
+    import json
+    import os
+
+    info = json.loads(open(os.path.join(run, "run.json")).read())
+    im = info["imitation"]
+    assert im["behaviour_cloning"]["samples"] == 20 * 20
+    assert im["iterations"][0]["samples"] == 400 + 100 and im["steps"] == 100
+    # fitted: far below the error of predicting the mean label
+    assert im["behaviour_cloning"]["loss"] < 0.2 * im["behaviour_cloning"]["label_variance"]
+    assert im["expert"]["solves"] >= 100  # (0.2 s cannot reach some goals: "failed")
+    first = open(os.path.join(run, "eval.csv")).read().splitlines()[1]
+    assert first.startswith("100,")  # the learning curve starts after the imitation
+
+
+def test_random_task_evaluation_refuses_a_policy_without_a_task_range(capsys):
+    from mtg_envs.cli import main
+
+    assert main(["evaluate", "baselines/policies/pendulum-td-goal-ppo",
+                 "--random-tasks", "0"]) == 2
+    assert main(["evaluate", "baselines/policies/gait-td-warm-ppo", "--random-tasks", "3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(e.startswith("mtg-envs: ") for e in err)
+    assert "--random-tasks must be positive" in err[0]

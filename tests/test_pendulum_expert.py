@@ -134,6 +134,17 @@ def test_behaviour_cloning_and_dagger_fit_the_policy_to_the_expert(tmp_path):
     assert im["expert"]["solves"] >= 100  # (0.2 s cannot reach some goals: "failed")
     first = open(os.path.join(run, "eval.csv")).read().splitlines()[1]
     assert first.startswith("100,")  # the learning curve starts after the imitation
+    # the imitated policy, before RL, is a checkpoint that exports as a policy
+    from mtg_envs.jobs.evaluate import evaluate_run
+    from mtg_envs.jobs.train import export_policy
+
+    dest = export_policy(run, str(tmp_path / "imitated"), checkpoint=100)
+    exported = json.loads(open(os.path.join(dest, "run.json")).read())
+    assert exported["timesteps"] == 100 and exported["status"] == "checkpoint"
+    assert open(os.path.join(dest, "eval.csv")).read().splitlines()[1:] == [first]
+    assert "checkpoint at 100 env steps" in open(os.path.join(dest, "README.md")).read()
+    result, _, _ = evaluate_run(dest, episodes=1)
+    assert result["timesteps"] == 100 and len(result["tasks"]) == 1
 
 
 def test_random_task_evaluation_refuses_a_policy_without_a_task_range(capsys):

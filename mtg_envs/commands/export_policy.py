@@ -11,6 +11,9 @@ from ._common import UserError, check_policy_folder
 def add_arguments(p, parser_class) -> None:
     p.add_argument("run", help="run folder (out/train/<config>/seed<k>)")
     p.add_argument("dest", help="target folder, e.g. baselines/policies/<name>")
+    p.add_argument("--checkpoint", type=int, default=None, metavar="STEPS",
+                   help="export the run's checkpoint at STEPS env steps instead of its final "
+                        "policy (e.g. the imitated policy before RL)")
     p.add_argument("--force", action="store_true",
                    help="replace the files of a policy already in DEST")
 
@@ -24,5 +27,9 @@ def run(args) -> int:
         raise UserError(f"{args.dest} is the run folder itself")
     from ..jobs.train import export_policy
 
-    print(f"wrote {export_policy(args.run, args.dest)}")
+    if args.checkpoint is not None and not os.path.exists(os.path.join(
+            args.run, "checkpoints", f"model_{args.checkpoint}.zip")):
+        raise UserError(f"{args.run}: no checkpoint at {args.checkpoint} steps "
+                        "(checkpoints/model_<steps>.zip)")
+    print(f"wrote {export_policy(args.run, args.dest, args.checkpoint)}")
     return 0

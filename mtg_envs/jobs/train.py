@@ -85,23 +85,35 @@ def _data_credit(env_id: str) -> str:
         env_dataset(env_id), "")
 
 
-def export_policy(run_dir, dest):
+def export_policy(run_dir, dest, checkpoint=None):
     """Copy a finished run's policy into ``dest`` (small enough to commit): the model
-    without its optimiser state, the normalisation statistics, config and run info."""
+    without its optimiser state, the normalisation statistics, config and run info.
+    ``checkpoint`` (env steps): the run's checkpoint at that step instead (e.g. the
+    imitated policy before RL), with the learning curve up to it."""
     import json
     import shutil
 
     from ..rl.training import load_run
 
     config, model, _, info = load_run(run_dir)
+    sources = {name: os.path.join(run_dir, name)
+               for name in ("config.toml", "vecnormalize.pkl", "eval.csv")}
+    if checkpoint is not None:
+        model, info = _checkpoint(run_dir, config, info, int(checkpoint))
+        sources["vecnormalize.pkl"] = os.path.join(run_dir, "checkpoints",
+                                                   f"vecnormalize_{int(checkpoint)}.pkl")
     os.makedirs(dest, exist_ok=True)
     # the optimiser's moments are for further training only: a fresh optimiser has none
     model.policy.optimizer = type(model.policy.optimizer)(model.policy.parameters())
     model.save(os.path.join(dest, "model.zip"))
-    for name in ("config.toml", "vecnormalize.pkl", "eval.csv"):
-        src = os.path.join(run_dir, name)
+    for name, src in sources.items():
         if os.path.exists(src):
             shutil.copyfile(src, os.path.join(dest, name))
+    if checkpoint is not None and os.path.exists(sources["eval.csv"]):
+        rows = open(sources["eval.csv"]).read().splitlines()
+        kept = [rows[0]] + [r for r in rows[1:] if int(r.split(",")[0]) <= int(checkpoint)]
+        with open(os.path.join(dest, "eval.csv"), "w") as f:
+            f.write("\n".join(kept) + "\n")
     with open(os.path.join(dest, "run.json"), "w") as f:
         json.dump({**info, "exported_from": os.path.normpath(run_dir)}, f, indent=1)
     with open(os.path.join(dest, "README.md"), "w") as f:
@@ -115,6 +127,10 @@ def export_policy(run_dir, dest):
                         f"resumed at {r['at_steps']} to {r['total_timesteps']} (`mtg-envs train "
                         f"{config.name} --seeds {info.get('seed')} --resume --timesteps "
                         f"{r['total_timesteps']}`).\n")
+        if checkpoint is not None:
+            f.write(f"This is the run's checkpoint at {int(checkpoint)} env steps, not its final "
+                    f"policy (`mtg-envs export-policy <run> <dest> --checkpoint "
+                    f"{int(checkpoint)}`).\n")
         from ..mtg import PARAMETER_SETS
 
         table = config.env_kwargs.get("mtg_params")
@@ -122,3 +138,25 @@ def export_policy(run_dir, dest):
             f.write(f"Needs the MTG table {table} (relative to the working directory), which "
                     "`mtg-envs fit-mtg` writes: it is derived from the data, so not shipped.\n")
     return dest
+
+
+def _checkpoint(run_dir, config, info, steps):
+    """The model of the run's checkpoint at ``steps`` and the run info as of then."""
+    from ..rl.algorithms import algorithm_class
+    from ..rl.training import RunError
+
+    path = os.path.join(run_dir, "checkpoints", f"model_{steps}.zip")
+    if not os.path.exists(path):
+        have = sorted(int(f[6:-4]) for f in os.listdir(os.path.join(run_dir, "checkpoints"))
+                      if f.startswith("model_") and f.endswith(".zip")) \
+            if os.path.isdir(os.path.join(run_dir, "checkpoints")) else []
+        raise RunError(f"{run_dir}: no checkpoint at {steps} steps (it has {have or 'none'})")
+    model = algorithm_class(config.algo).load(path, device="cpu")
+    wall = None
+    if os.path.exists(os.path.join(run_dir, "eval.csv")):
+        for row in open(os.path.join(run_dir, "eval.csv")).read().splitlines()[1:]:
+            cells = row.split(",")
+            if int(cells[0]) == steps:
+                wall = float(cells[1])
+    return model, {**info, "timesteps": steps, "wall_s": wall, "status": "checkpoint",
+                   "checkpoint": steps}

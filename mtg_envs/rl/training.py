@@ -254,6 +254,7 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
 
         callback.init_callback(model)
         callback.evaluate(start_steps)
+        save_checkpoint(model, run_dir, start_steps)  # the imitated policy, before RL
         unfreeze = critic_warmup(model, config, start_steps)
         if unfreeze is not None:
             callback = CallbackList([callback, unfreeze])

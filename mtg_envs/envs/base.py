@@ -110,6 +110,7 @@ class MTGMujocoEnv(MujocoEnv):
                                 activation_dynamics=activation_dynamics,
                                 contact=self._contact_plugin)
         MujocoEnv.__init__(self, xml_file, int(frame_skip), observation_space, **kwargs)
+        self._warning_counts = self.data.warning.number
         self.actuation = None
         if self._plugin is not None and self._plugin["mtgs"] is not None:
             from ..plugin.actuation import PluginActuation
@@ -250,7 +251,9 @@ class MTGMujocoEnv(MujocoEnv):
         self._unstable = self._unstable or self._instability_count() != unstable
 
     def _instability_count(self) -> int:
-        return int(self.data.warning.number[_INSTABILITY_WARNINGS].sum())
+        n = self._warning_counts  # a live view of data.warning.number
+        a, b, c = _INSTABILITY_WARNINGS
+        return int(n[a]) + int(n[b]) + int(n[c])
 
     def _after_substep(self, tau_mtg) -> None:
         """Hook run after each physics step (e.g. to integrate running costs)."""

@@ -19,7 +19,11 @@ def add_arguments(p, parser_class) -> None:
 
 
 def run(args) -> int:
-    check_policy_folder(args.run)
+    if args.checkpoint is None:
+        check_policy_folder(args.run)
+    elif not os.path.exists(os.path.join(args.run, "config.toml")):
+        raise UserError(f"{args.run}: no config.toml: give a run folder (out/train/<config>/"
+                        "seed<k>)")
     if os.path.isdir(args.dest) and os.listdir(args.dest) and not args.force:
         raise UserError(f"{args.dest} holds files already (a policy?): choose another folder, "
                         "or --force to replace them")

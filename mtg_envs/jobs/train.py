@@ -95,11 +95,12 @@ def export_policy(run_dir, dest, checkpoint=None):
 
     from ..rl.training import load_run
 
-    config, model, _, info = load_run(run_dir)
     sources = {name: os.path.join(run_dir, name)
                for name in ("config.toml", "vecnormalize.pkl", "eval.csv")}
-    if checkpoint is not None:
-        model, info = _checkpoint(run_dir, config, info, int(checkpoint))
+    if checkpoint is None:
+        config, model, _, info = load_run(run_dir)
+    else:  # the run may still be going on: no model.zip needed
+        config, model, info = _checkpoint(run_dir, int(checkpoint))
         sources["vecnormalize.pkl"] = os.path.join(run_dir, "checkpoints",
                                                    f"vecnormalize_{int(checkpoint)}.pkl")
     os.makedirs(dest, exist_ok=True)
@@ -140,10 +141,21 @@ def export_policy(run_dir, dest, checkpoint=None):
     return dest
 
 
-def _checkpoint(run_dir, config, info, steps):
-    """The model of the run's checkpoint at ``steps`` and the run info as of then."""
+def _checkpoint(run_dir, steps):
+    """The config, the model of the run's checkpoint at ``steps`` and the run info as of
+    then."""
+    import json
+
     from ..rl.algorithms import algorithm_class
+    from ..rl.config import load_config
     from ..rl.training import RunError
+
+    info = {}
+    if os.path.exists(os.path.join(run_dir, "run.json")):
+        with open(os.path.join(run_dir, "run.json")) as f:
+            info = json.load(f)
+    config = load_config(os.path.join(run_dir, "config.toml"))
+    config = config.replace(name=info.get("config", config.name))
 
     path = os.path.join(run_dir, "checkpoints", f"model_{steps}.zip")
     if not os.path.exists(path):
@@ -158,5 +170,5 @@ def _checkpoint(run_dir, config, info, steps):
             cells = row.split(",")
             if int(cells[0]) == steps:
                 wall = float(cells[1])
-    return model, {**info, "timesteps": steps, "wall_s": wall, "status": "checkpoint",
-                   "checkpoint": steps}
+    return config, model, {**info, "timesteps": steps, "wall_s": wall, "status": "checkpoint",
+                           "checkpoint": steps}

@@ -23,6 +23,9 @@ def write_figures(folder, items):
         return
     result, records, config, run_dir = items[0]
     if result["family"] == "pendulum":
+        if result.get("task_set", "evaluation tasks") != "evaluation tasks":
+            _cost_ratio_figure(plt, folder, items)
+            records = records[:4]  # the trajectories of the first four random tasks
         _pendulum_figure(plt, folder, records, config)
     else:
         _gait_figure(plt, folder, records, config, result)
@@ -61,6 +64,25 @@ def _pendulum_figure(plt, folder, records, config):
                  fontsize=10 if n == 1 else 12)
     fig.tight_layout()
     fig.savefig(os.path.join(folder, "trajectories.png"), dpi=90)
+    plt.close(fig)
+
+
+def _cost_ratio_figure(plt, folder, items):
+    """Histogram of RL cost / OCP optimum over random tasks, one per run."""
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    for result, _, _, _ in items:
+        ratios = [t["ratio"] for t in result["tasks"]]
+        ax.hist(ratios, bins=30, histtype="step", lw=1.2,
+                label=f"seed {result['seed']}: mean {np.mean(ratios):.3f}, worst "
+                      f"{np.max(ratios):.3f}")
+    ax.axvline(1.0, color="k", lw=0.8)
+    ax.axvspan(0.98, 1.02, color="tab:green", alpha=0.15, label="within 2 %")
+    ax.set_xlabel("RL cost / OCP optimum (fixed horizon)")
+    ax.set_ylabel("tasks")
+    ax.set_title(f"{items[0][2].name}: {items[0][0]['task_set']}", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(folder, "cost_ratios.png"), dpi=90)
     plt.close(fig)
 
 
@@ -123,24 +145,32 @@ def plot_learning_curves(run_dirs, path, labels=None, metrics=None):
     if not curves:
         return None
     if metrics is None:
-        metrics = [m for m in ("return", "cost", "full_fraction",
+        metrics = [m for m in ("return", "cost", "abs_final_angle_error_deg", "full_fraction",
                                "mean_joint_tracking_rmse_deg", "length") if m in curves[0]]
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.4), squeeze=False)
+        if "cost" in metrics:  # a pendulum episode's length is its fixed horizon
+            metrics.remove("length")
+    # top: against env steps (log: imitation's thousands beside RL's millions); bottom:
+    # against the runs' wall time (the imitation's expert solves included)
+    fig, axes = plt.subplots(2, len(metrics), figsize=(4.2 * len(metrics), 6.6), squeeze=False)
     # one colour per configuration (the label before " seed"), one line per run
     configs = list(dict.fromkeys(lab.split(" seed")[0] for lab in labels))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, m in zip(axes[0], metrics):
-        shown = set()
-        for c, lab in zip(curves, labels):
-            if m in c:
-                cfg = lab.split(" seed")[0]
-                colour = colours[configs.index(cfg) % len(colours)]
-                ax.plot(c["timesteps"], c[m], marker=".", color=colour, lw=1,
-                        label=(cfg if len(configs) > 1 else lab) if cfg not in shown
-                        or len(configs) == 1 else None)
-                shown.add(cfg)
-        ax.set_xlabel("env steps")
-        ax.set_title(m, fontsize=9)
+    for row, (x_key, x_label, scale, log) in enumerate((
+            ("timesteps", "env steps", 1.0, True), ("wall_s", "wall time [min]", 1 / 60, False))):
+        for ax, m in zip(axes[row], metrics):
+            shown = set()
+            for c, lab in zip(curves, labels):
+                if m in c and x_key in c:
+                    cfg = lab.split(" seed")[0]
+                    colour = colours[configs.index(cfg) % len(colours)]
+                    ax.plot(c[x_key] * scale, c[m], marker=".", color=colour, lw=1,
+                            label=(cfg if len(configs) > 1 else lab) if cfg not in shown
+                            or len(configs) == 1 else None)
+                    shown.add(cfg)
+            if log:
+                ax.set_xscale("log")
+            ax.set_xlabel(x_label)
+            ax.set_title(m, fontsize=9)
     axes[0, 0].legend(fontsize=8)
     fig.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)

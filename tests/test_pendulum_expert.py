@@ -144,7 +144,7 @@ def test_behaviour_cloning_and_dagger_fit_the_policy_to_the_expert(tmp_path):
     assert open(os.path.join(dest, "eval.csv")).read().splitlines()[1:] == [first]
     assert "checkpoint at 100 env steps" in open(os.path.join(dest, "README.md")).read()
     result, _, _ = evaluate_run(dest, episodes=1)
-    assert result["timesteps"] == 100 and len(result["tasks"]) == 1
+    assert result["timesteps"] == 100 and result["checkpoint"] == 100 and len(result["tasks"]) == 1
 
 
 def test_random_task_evaluation_refuses_a_policy_without_a_task_range(capsys):

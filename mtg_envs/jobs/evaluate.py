@@ -16,8 +16,8 @@ For each run or policy folder: deterministic episodes on the evaluation environm
 and goal the env draws from its ``task_range`` (seeded), instead of the configuration's
 evaluation tasks; reported with the mean and the worst cost ratio.
 
-Folders of the same configuration (seeds) are summarised together (mean and spread
-over seeds). Writes ``<out>/<config>/evaluation.json`` (figures only: no trajectories)
+Folders of the same configuration (seeds) are summarised together (mean and spread over
+seeds; an exported checkpoint, ``export-policy --checkpoint N``, as ``<config>@N``). Writes ``<out>/<config>/evaluation.json`` (figures only: no trajectories)
 and PNG figures (trajectories beside the OCP's, learning curves from ``eval.csv``).
 """
 
@@ -60,7 +60,8 @@ def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED, random_tasks=None):
                            options_list=options_list)
     result = {"run": run_dir, "config": config.name, "env_id": config.env_id,
               "seed": info.get("seed"), "timesteps": info.get("timesteps"),
-              "train_wall_s": info.get("wall_s"), "summary": summarise(records)}
+              "train_wall_s": info.get("wall_s"), "summary": summarise(records),
+              "checkpoint": info.get("checkpoint")}
     result["family"] = family
     if family == "pendulum":
         per_task = []
@@ -114,7 +115,9 @@ def run_evaluation(run_dirs, episodes=None, out_dir="out/evaluate", seed=REPORT_
     groups = defaultdict(list)
     for d in run_dirs:
         result, records, config = evaluate_run(d, episodes, seed, random_tasks)
-        groups[config.name].append((result, records, config, d))
+        # a checkpoint (e.g. the imitated policy before RL) is its own row
+        name = config.name + (f"@{result['checkpoint']}" if result["checkpoint"] else "")
+        groups[name].append((result, records, config, d))
     summary = {}
     for name, items in groups.items():
         results = [r for r, _, _, _ in items]

@@ -25,9 +25,25 @@ ROWS = {"gait-td-dagger-ppo": (2.87, 1.0), "gait-td-warm-ppo": (1.96, 1.0),
         "gait-td-assist-warm-ppo": (1.70, 1.0), "gait-mtg-assist-warm-ppo": (9.08, 1.0)}
 
 
+#: pendulum policy -> its RL cost / fixed-horizon OCP optimum on the thesis' I-IV (seed
+#: 20000 on, as `mtg-envs evaluate` plays them)
+PENDULUM_ROWS = {"pendulum-td-goal-ppo": (1.0083, 0.9761, 1.0501, 1.0078),
+                 "pendulum-td-goal-dagger": (1.0061, 1.0089, 0.9895, 0.9927)}
+
+
 def test_every_committed_gait_policy_has_a_row():
     gait = {n for n in os.listdir(POLICIES) if not n.startswith("pendulum")}
     assert gait == set(ROWS)
+
+
+@pytest.mark.parametrize("name", sorted(PENDULUM_ROWS))
+def test_committed_pendulum_policy_reproduces_its_row(name):
+    """Deterministic policy, deterministic env: the same costs, and the same optima."""
+    from mtg_envs.jobs.evaluate import evaluate_run
+
+    result, _, _ = evaluate_run(os.path.join(POLICIES, name))
+    ratios = [t["ratio"] for t in result["tasks"]]
+    assert ratios == pytest.approx(PENDULUM_ROWS[name], abs=2e-4)
 
 
 @pytest.mark.parametrize("name", sorted(ROWS))

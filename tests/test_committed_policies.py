@@ -1,6 +1,7 @@
-"""Every committed gait policy still does, with today's code, what the README says.
+"""Every committed policy still does, with today's code, what the README says.
 
-Two evaluation episodes each (seeds 20000-20001, the README rows' first two of ten),
+Pendulum policies: their cost ratios on I-IV as in the README/docs rows (deterministic
+policy and env). Gait policies: two evaluation episodes each (seeds 20000-20001, the README rows' first two of ten),
 played as `mtg-envs evaluate` plays them: all full 1000-step episodes where the row has
 all ten full (else at least one), and the mean joint-angle RMSE within 25 % of its
 README row (two episodes spread more than ten).
@@ -28,12 +29,15 @@ ROWS = {"gait-td-dagger-ppo": (2.87, 1.0), "gait-td-warm-ppo": (1.96, 1.0),
 #: pendulum policy -> its RL cost / fixed-horizon OCP optimum on the thesis' I-IV (seed
 #: 20000 on, as `mtg-envs evaluate` plays them)
 PENDULUM_ROWS = {"pendulum-td-goal-ppo": (1.0083, 0.9761, 1.0501, 1.0078),
-                 "pendulum-td-goal-dagger": (1.0061, 1.0089, 0.9895, 0.9927)}
+                 "pendulum-mtg-goal-ppo": (1.1744, 1.1704, 2.4116, 1.4083),
+                 "pendulum-td-goal-dagger": (1.0061, 1.0089, 0.9895, 0.9927),
+                 "pendulum-mtg-goal-dagger": (0.9830, 1.0024, 0.9627, 1.0034)}
 
 
-def test_every_committed_gait_policy_has_a_row():
-    gait = {n for n in os.listdir(POLICIES) if not n.startswith("pendulum")}
-    assert gait == set(ROWS)
+def test_every_committed_policy_has_a_row():
+    names = set(os.listdir(POLICIES))
+    assert {n for n in names if not n.startswith("pendulum")} == set(ROWS)
+    assert {n for n in names if n.startswith("pendulum")} == set(PENDULUM_ROWS)
 
 
 @pytest.mark.parametrize("name", sorted(PENDULUM_ROWS))

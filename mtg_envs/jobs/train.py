@@ -97,10 +97,10 @@ def export_policy(run_dir, dest, checkpoint=None):
 
     sources = {name: os.path.join(run_dir, name)
                for name in ("config.toml", "vecnormalize.pkl", "eval.csv")}
-    if checkpoint is None:
-        config, model, _, info = load_run(run_dir)
-    else:  # the run may still be going on: no model.zip needed
-        config, model, info = _checkpoint(run_dir, int(checkpoint))
+    config, model, _, info = load_run(run_dir, checkpoint)
+    if checkpoint is not None:  # the run as of then (it may still be going on)
+        info = {**info, "timesteps": int(checkpoint), "wall_s": _wall_at(run_dir, checkpoint),
+                "status": "checkpoint", "checkpoint": int(checkpoint)}
         sources["vecnormalize.pkl"] = os.path.join(run_dir, "checkpoints",
                                                    f"vecnormalize_{int(checkpoint)}.pkl")
     os.makedirs(dest, exist_ok=True)
@@ -141,34 +141,12 @@ def export_policy(run_dir, dest, checkpoint=None):
     return dest
 
 
-def _checkpoint(run_dir, steps):
-    """The config, the model of the run's checkpoint at ``steps`` and the run info as of
-    then."""
-    import json
-
-    from ..rl.algorithms import algorithm_class
-    from ..rl.config import load_config
-    from ..rl.training import RunError
-
-    info = {}
-    if os.path.exists(os.path.join(run_dir, "run.json")):
-        with open(os.path.join(run_dir, "run.json")) as f:
-            info = json.load(f)
-    config = load_config(os.path.join(run_dir, "config.toml"))
-    config = config.replace(name=info.get("config", config.name))
-
-    path = os.path.join(run_dir, "checkpoints", f"model_{steps}.zip")
-    if not os.path.exists(path):
-        have = sorted(int(f[6:-4]) for f in os.listdir(os.path.join(run_dir, "checkpoints"))
-                      if f.startswith("model_") and f.endswith(".zip")) \
-            if os.path.isdir(os.path.join(run_dir, "checkpoints")) else []
-        raise RunError(f"{run_dir}: no checkpoint at {steps} steps (it has {have or 'none'})")
-    model = algorithm_class(config.algo).load(path, device="cpu")
-    wall = None
-    if os.path.exists(os.path.join(run_dir, "eval.csv")):
-        for row in open(os.path.join(run_dir, "eval.csv")).read().splitlines()[1:]:
+def _wall_at(run_dir, steps):
+    """The run's wall time (s) at its learning curve's point ``steps`` (None if absent)."""
+    path = os.path.join(run_dir, "eval.csv")
+    if os.path.exists(path):
+        for row in open(path).read().splitlines()[1:]:
             cells = row.split(",")
-            if int(cells[0]) == steps:
-                wall = float(cells[1])
-    return config, model, {**info, "timesteps": steps, "wall_s": wall, "status": "checkpoint",
-                           "checkpoint": steps}
+            if int(cells[0]) == int(steps):
+                return float(cells[1])
+    return None

@@ -45,6 +45,13 @@ class ReciprocalActivation(gym.ActionWrapper):
         pairs = np.column_stack([np.maximum(n, 0.0), np.maximum(-n, 0.0)]).ravel()
         return np.r_[pairs, a[self.n_pairs:]]
 
+    def reverse_action(self, action):
+        """The command of the env's activations ``action`` (flexor, extensor per pair, then
+        the rest): ``a_flexor - a_extensor``, exact where a pair does not co-contract."""
+        u = np.asarray(action, dtype=np.float64)
+        n = self.n_pairs
+        return np.r_[u[0:2 * n:2] - u[1:2 * n:2], u[2 * n:]]
+
 
 WRAPPERS = {"reciprocal": ReciprocalActivation}
 

@@ -98,8 +98,7 @@ def agent_action_map(env):
             maps.append(lambda u, lo_b=lo_b, hi_b=hi_b, lo_a=lo_a, hi_a=hi_a:
                         lo_a + (u - lo_b) / (hi_b - lo_b) * (hi_a - lo_a))
         elif isinstance(w, ReciprocalActivation):
-            n = w.n_pairs
-            maps.append(lambda u, n=n: np.r_[u[0:2 * n:2] - u[1:2 * n:2], u[2 * n:]])
+            maps.append(w.reverse_action)
         elif isinstance(w, gym.ActionWrapper):
             raise ValueError(f"imitation cannot map the expert's actions through "
                              f"{type(w).__name__}")

@@ -288,8 +288,10 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
     return run_dir
 
 
-def load_run(run_dir: str):
-    """``(config, model, obs_normalizer, run_info)`` of a run folder (or a policy folder)."""
+def load_run(run_dir: str, checkpoint: int | None = None):
+    """``(config, model, obs_normalizer, run_info)`` of a run folder (or a policy folder);
+    ``checkpoint`` (env steps): the run's checkpoint at that step instead of its final
+    model (the run may still be going on)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from .algorithms import algorithm_class
@@ -312,7 +314,14 @@ def load_run(run_dir: str):
     config = load_config(cfg_path)
     config = config.replace(name=info.get("config", os.path.basename(os.path.abspath(run_dir))))
     model_path = os.path.join(run_dir, "model.zip")
-    if not os.path.exists(model_path):
+    stats = os.path.join(run_dir, "vecnormalize.pkl")
+    if checkpoint is not None:
+        model_path = os.path.join(run_dir, "checkpoints", f"model_{checkpoint}.zip")
+        stats = os.path.join(run_dir, "checkpoints", f"vecnormalize_{checkpoint}.pkl")
+        if not os.path.exists(model_path):
+            raise RunError(f"{run_dir}: no checkpoint at {checkpoint} steps "
+                           f"(checkpoints/model_{checkpoint}.zip)")
+    elif not os.path.exists(model_path):
         raise RunError(f"{run_dir}: no model.zip (the run has not finished; its "
                        "checkpoints can be resumed with --resume)")
     try:
@@ -330,7 +339,6 @@ def load_run(run_dir: str):
                            f"the {what} space {env_space.shape} of {config.env_id} with the "
                            "config's env_kwargs: config.toml is not the one it was trained with")
     normalizer = None
-    stats = os.path.join(run_dir, "vecnormalize.pkl")
     if os.path.exists(stats):
         try:
             normalizer = VecNormalize.load(stats, env)

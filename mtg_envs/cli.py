@@ -14,7 +14,7 @@ import functools
 import importlib
 import sys
 
-from .commands._common import UserError  # noqa: F401  (mtg_envs.cli.UserError)
+from .commands._common import UserError, check_output_folder
 
 #: The commands, in the order --help lists them (module mtg_envs.commands.<name with _>).
 COMMANDS = ("demo", "reproduce", "bench", "render", "train", "export-policy", "evaluate",
@@ -58,6 +58,8 @@ def _main(argv=None) -> int:
         command.add_arguments(p, parser_class)
         p.set_defaults(command_run=command.run)
     args = parser.parse_args(argv)
+    if getattr(args, "out", None) is not None:  # every job writing results: writable first
+        check_output_folder(args.out)
     return args.command_run(args)
 
 

@@ -339,3 +339,48 @@ def test_export_policy_never_overwrites_a_policy_unasked(tmp_path, capsys):
     assert (dest / "model.zip").read_bytes() == before
     assert main(["export-policy", src, str(dest), "--force"]) == 0
     assert (dest / "model.zip").read_bytes() != before
+
+
+@pytest.mark.parametrize("argv", [
+    ["reproduce", "--quick"], ["demo", "--no-gait"], ["convergence"],
+    ["evaluate", "baselines/policies/pendulum-td-goal-ppo"],
+    ["render", "--policy", "baselines/policies/pendulum-td-goal-ppo"], ["train", "pendulum-td-ppo"],
+    ["fit-mtg"], ["gait-id"], ["predict-gait"], ["control-gait"], ["track-contact"]])
+def test_an_unwritable_output_folder_is_one_line_before_any_work(tmp_path, capsys, argv,
+                                                                 monkeypatch):
+    root = os.path.dirname(os.path.dirname(__file__))
+    monkeypatch.chdir(root)
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    for out, message in ((blocker, "is a file, not a folder"),
+                         (blocker / "sub" / "dir", "is a file, so the folder cannot be made")):
+        assert main(argv + ["--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("mtg-envs: --out ") and message in err, err
+        assert len(err.splitlines()) == 1
+    assert not (blocker.parent / "sub").exists()  # nothing was made
+
+
+def test_a_read_only_output_folder_is_refused(tmp_path, capsys, monkeypatch):
+    import shutil
+
+    root = os.path.dirname(os.path.dirname(__file__))
+    src = os.path.join(root, "baselines", "policies", "pendulum-td-goal-ppo")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    real_access = os.access
+    if os.geteuid() == 0:  # root writes through permissions: make the OS answer as for others
+        monkeypatch.setattr(os, "access", lambda p, mode: False if os.path.abspath(p) == str(
+            locked) else real_access(p, mode))
+    else:
+        locked.chmod(0o555)
+    try:
+        assert main(["export-policy", src, str(locked / "dest")]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("mtg-envs: DEST ") and "is not writable" in err, err
+        assert main(["demo", "--no-gait", "--out", str(locked)]) == 2
+        assert "is not writable" in capsys.readouterr().err
+    finally:
+        locked.chmod(0o755)
+    assert not (locked / "dest").exists()
+    shutil.rmtree(locked)

@@ -259,6 +259,23 @@ def test_import_sets_no_gl_backend_and_bad_sizes_fail_at_make():
             gym.make(TD, render_mode="rgb_array", width=bad)
 
 
+def test_an_id_naming_its_module_makes_the_env_without_importing_mtg_envs():
+    """What docs/environments.md offers for Gymnasium's "Namespace mtg_envs not found"."""
+    import subprocess
+    import sys
+
+    code = ("import sys, gymnasium as gym\n"
+            "try:\n    gym.make('mtg_envs/PendulumTorque-v1')\n"
+            "except gym.error.NamespaceNotFound as e:\n    print('not found:', e)\n"
+            "assert 'mtg_envs' not in sys.modules\n"
+            "env = gym.make('mtg_envs:mtg_envs/PendulumTorque-v1')\n"
+            "print(env.spec.id, env.spec.max_episode_steps)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.splitlines()
+    assert out[0].startswith("not found: Namespace mtg_envs not found")
+    assert out[1] == "mtg_envs/PendulumTorque-v1 100"
+
+
 @pytest.mark.parametrize("env_id, kwargs", [
     ("mtg_envs/PendulumMTG-v1", {"reserve": "False"}),  # a string is truthy: 3 actions
     ("mtg_envs/PendulumMTG-v1", {"passive": "no"}),

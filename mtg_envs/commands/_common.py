@@ -78,6 +78,24 @@ def mtg_env_ids():
     return sorted(k for k in registry() if k.startswith("mtg_envs/"))
 
 
+def check_output_folder(path, option="--out") -> None:
+    """``path`` is, or can become, a folder this process may write into (one line otherwise).
+
+    Nothing is created: the nearest existing ancestor must be a writable folder
+    (``os.access`` also answers for root on a read-only file system)."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise UserError(f"{option} {path}: is a file, not a folder: choose another {option}")
+    existing = os.path.abspath(path)
+    while not os.path.exists(existing):
+        existing = os.path.dirname(existing)
+    if not os.path.isdir(existing):
+        raise UserError(f"{option} {path}: {existing} is a file, so the folder cannot be "
+                        f"made: choose another {option}")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise UserError(f"{option} {path}: {existing} is not writable (read-only or "
+                        f"permissions): choose another {option}")
+
+
 def check_policy_folder(path):
     for f in ("config.toml", "model.zip"):
         if not os.path.exists(os.path.join(path, f)):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 
-from ._common import UserError, check_policy_folder
+from ._common import UserError, check_output_folder, check_policy_folder
 
 
 def add_arguments(p, parser_class) -> None:
@@ -24,6 +24,7 @@ def run(args) -> int:
     elif not os.path.exists(os.path.join(args.run, "config.toml")):
         raise UserError(f"{args.run}: no config.toml: give a run folder (out/train/<config>/"
                         "seed<k>)")
+    check_output_folder(args.dest, "DEST")
     if os.path.isdir(args.dest) and os.listdir(args.dest) and not args.force:
         raise UserError(f"{args.dest} holds files already (a policy?): choose another folder, "
                         "or --force to replace them")

@@ -31,10 +31,12 @@ _ENVS = {
     "mtg_envs/GaitRunMTG-v1": ("mtg_envs.envs.gait_run:GaitRunMTGEnv", 1000),
 }
 
-#: gym.make_vec of these ids (default vectorization_mode "vector_entry_point"): N
-#: simulations in one mujoco.batch.Batch, the task in numpy (mtg_envs.envs.gait_vector)
-_VECTOR = {_id: f"mtg_envs.envs.gait_vector:{_id.split('/')[1][:-3]}VectorEnv"
-           for _id in _ENVS if _id.startswith("mtg_envs/Gait")}
+#: gym.make_vec of every id (default vectorization_mode "vector_entry_point"): N
+#: simulations in one mujoco.batch.Batch, the task in numpy (mtg_envs.envs.gait_vector,
+#: mtg_envs.envs.pendulum_vector)
+_VECTOR = {_id: "mtg_envs.envs.{}_vector:{}VectorEnv".format(
+    "gait" if _id.startswith("mtg_envs/Gait") else "pendulum", _id.split("/")[1][:-3])
+    for _id in _ENVS}
 
 for _id, (_entry, _steps) in _ENVS.items():
     if _id not in registry:

@@ -34,7 +34,8 @@ def test_bench_prints_ratios(capsys, subject01):
     assert figures["vector_ratio_to_reference"]["Walker2d-v5 x2 sync"] == 1.0
     assert set(figures["vector_steps_per_second"]) == {
         "Walker2d-v5 x2 sync", "mtg_envs/GaitTrackMTG-v1 x2 batch",
-        "mtg_envs/GaitTrackTorque-v1 x2 batch"}
+        "mtg_envs/GaitTrackTorque-v1 x2 batch", "mtg_envs/PendulumMTG-v1 x2 batch",
+        "mtg_envs/PendulumMTG-v1 x2 sync"}
     for run in figures["ppo"].values():
         assert run["timesteps"] >= 64 and 0 < run["rollout_share"] < 1
 

@@ -24,17 +24,13 @@ holds per env the ``reward_*`` terms and ``phase``.
 from __future__ import annotations
 
 import mujoco
-from mujoco.batch import Batch
 import numpy as np
-from gymnasium.utils import seeding
-from gymnasium.vector import AutoresetMode, VectorEnv
-from gymnasium.vector.utils import batch_space
 
-from .base import _INSTABILITY_WARNINGS
+from .batched import BatchedVectorEnv, batched_class
 from .gait_task import TERMINATIONS, mean_square
 
 
-class GaitVectorEnv(VectorEnv):
+class GaitVectorEnv(BatchedVectorEnv):
     """N gait envs of one kind in one :class:`mujoco.batch.Batch`.
 
     Args:
@@ -45,17 +41,8 @@ class GaitVectorEnv(VectorEnv):
             the plugins'; asking for another raises).
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
-    env_class: type = None  # set by the subclasses at the end of this module
-
     def __init__(self, num_envs: int = 1, max_episode_steps: int = 1000,
                  nthread: int | None = None, **kwargs):
-        import os
-
-        from ..checks import positive_int
-
-        self.num_envs = positive_int("num_envs", num_envs)
-        self.max_episode_steps = positive_int("max_episode_steps", max_episode_steps)
         for key, plugin in (("mtg_backend", "plugin"), ("contact_backend", "plugin")):
             if kwargs.setdefault(key, plugin) != plugin:
                 raise ValueError(f"the vector env runs the MuJoCo plugins only: {key} must "
@@ -65,51 +52,33 @@ class GaitVectorEnv(VectorEnv):
             kwargs.pop("mtg_backend")
         if kwargs.get("contact", "smooth") != "smooth":
             kwargs.pop("contact_backend")
-        self.template = env = self.env_class(**kwargs)  # model, task, spaces, action map
+        super().__init__(num_envs, max_episode_steps, nthread, kwargs)
+        env = self.template  # model, task, spaces, action map
         if not env._whole_steps:
             raise ValueError("this configuration needs Python between physics steps; the "
                              "vector env cannot batch it")
         self.task = env.task
-        self.single_observation_space = env.observation_space
-        self.single_action_space = env.action_space
-        self.observation_space = batch_space(env.observation_space, self.num_envs)
-        self.action_space = batch_space(env.action_space, self.num_envs)
-        self.render_mode = None
-        if nthread is None:
-            nthread = min(self.num_envs, os.cpu_count() or 1)
-        # persistent: one MjData per simulation, as N single envs have (nothing a step
-        # leaves in an MjData outside the state rows can pass between simulations)
-        self.batch = Batch(env.model, self.num_envs, positive_int("nthread", nthread),
-                           persistent=True)
         b = self.batch
-        self._qpos, self._qvel, self._ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
-        self._act = b.bind("act")
-        self._xpos, self._force = b.bind("xpos"), b.bind("actuator_force")
-        self._passive = b.bind("qfrc_passive")
+        self._xpos, self._passive = b.bind("xpos"), b.bind("qfrc_passive")
         m = env.model
         self._mtg = env.actuation
         self._act_adr = (np.zeros(0, int) if self._mtg is None
                          else m.actuator_actadr[self._mtg.actuator_ids])
         self._dynamics = self._mtg is not None and self._mtg.activation_dynamics
         self._steps = np.zeros(self.num_envs, int)      # absolute step index (reference)
-        self._elapsed = np.zeros(self.num_envs, int)    # steps in this episode
         self._n = np.zeros(self.num_envs, int)
         self._sq_q = np.zeros((self.num_envs, m.nq))
         self._sq_tau = np.zeros((self.num_envs, 7))
         self._excitation = np.zeros((self.num_envs, env.n_mtg))
-        self._rngs = [None] * self.num_envs
         self._obs = None
-        self._started = False
 
     # --- reset -----------------------------------------------------------------------
     def _reset_envs(self, ids, seeds=None, phase=None):
         b, task = self.batch, self.task
         b.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE.value)
         for k, i in enumerate(ids):
-            seed = None if seeds is None else seeds[k]
-            if seed is not None or self._rngs[i] is None:
-                self._rngs[i] = seeding.np_random(seed)[0]
-            step, qpos, qvel = task.initial_state(self._rngs[i], phase)
+            rng = self._rng(i, None if seeds is None else seeds[k])
+            step, qpos, qvel = task.initial_state(rng, phase)
             self._steps[i] = step
             self._qpos[i], self._qvel[i] = qpos, qvel
         self._elapsed[ids] = 0
@@ -133,15 +102,7 @@ class GaitVectorEnv(VectorEnv):
 
     def reset(self, *, seed=None, options=None):
         """Reset every env; ``seed`` an int (env i gets ``seed + i``) or a list."""
-        if isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        elif seed is None:
-            seeds = None
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"seed must be an int or {self.num_envs} seeds, got "
-                                 f"{len(seeds)}")
+        seeds = self._seeds(seed)
         phase = None
         if options:
             unknown = set(options) - {"phase"}
@@ -168,25 +129,15 @@ class GaitVectorEnv(VectorEnv):
         return mean_square(actions[:, :7]), assist
 
     def step(self, actions):
-        if not self._started:
-            raise RuntimeError("step() was called before reset(): call reset() first")
         env, task = self.template, self.task
-        a = np.asarray(actions, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"actions have shape {a.shape}, expected {self.action_space.shape}")
-        if not np.isfinite(a).all():
-            bad = np.flatnonzero(~np.isfinite(a).all(axis=1)).tolist()
-            raise ValueError(f"actions must be finite; envs {bad} got NaN or inf")
-        a = np.clip(a, env._action_low, env._action_high)
-        effort, assist = self._controls(a)
-        warn0 = self.batch.warning[:, _INSTABILITY_WARNINGS, 0].sum(axis=1)
+        effort, assist = self._controls(self._checked_actions(actions))
+        warn0 = self._warnings()
         self.batch.step(nstep=env.frame_skip)
         if effort is None:
             effort = mean_square(self._activation())
         self._steps += 1
         self._elapsed += 1
-        diverged = ((self.batch.warning[:, _INSTABILITY_WARNINGS, 0].sum(axis=1) != warn0)
-                    | ~np.isfinite(self._qpos).all(axis=1) | ~np.isfinite(self._qvel).all(axis=1))
+        diverged = self._diverged(warn0)
         feet = self._xpos[:, self.task.ref.foot_ids]
         frames = task.frames(self._steps)
         with np.errstate(invalid="ignore", over="ignore"):
@@ -210,20 +161,10 @@ class GaitVectorEnv(VectorEnv):
         info["phase"] = task.phase(self._steps)
         done = np.flatnonzero(terminated | truncated)
         if len(done):
-            final_info = [None] * self.num_envs
-            for i in done:
-                reason = ("non-finite state" if diverged[i] else TERMINATIONS[int(codes[i])])
-                final_info[i] = {"termination": reason, "episode_statistics": task.statistics(
-                    self._n[i], self._sq_q[i],
-                    self._sq_tau[i] if task.tau_ref is not None else None)}
-            mask = np.zeros(self.num_envs, bool)
-            mask[done] = True
-            info["final_obs"] = np.where(mask[:, None], obs, 0.0)
-            info["_final_obs"] = mask
-            info["final_info"] = np.array(final_info, dtype=object)
-            info["_final_info"] = mask
-            self._reset_envs(done)
-            obs[done] = self._observe(done)
+            self._autoreset(done, obs, info, [
+                {"termination": "non-finite state" if diverged[i]
+                 else TERMINATIONS[int(codes[i])], "episode_statistics": self.episode_statistics(i)}
+                for i in done])
         self._obs = obs
         return obs.copy(), reward, terminated, truncated, info
 
@@ -232,21 +173,12 @@ class GaitVectorEnv(VectorEnv):
         return self.task.statistics(self._n[i], self._sq_q[i],
                                     self._sq_tau[i] if self.task.tau_ref is not None else None)
 
-    def close_extras(self, **kwargs):
-        self.template.close()
-
-
-def _vector(env_class):
-    return type(f"{env_class.__name__[:-3]}VectorEnv", (GaitVectorEnv,),
-                {"env_class": env_class, "__module__": __name__,
-                 "__doc__": f"{env_class.__name__} batched (see :class:`GaitVectorEnv`)."})
-
 
 def _classes():
     from .gait_run import GaitRunMTGEnv, GaitRunTorqueEnv
     from .gait_track import GaitTrackMTGEnv, GaitTrackTorqueEnv
 
-    return [_vector(c) for c in (GaitTrackTorqueEnv, GaitTrackMTGEnv, GaitRunTorqueEnv,
+    return [batched_class(GaitVectorEnv, c, __name__) for c in (GaitTrackTorqueEnv, GaitTrackMTGEnv, GaitRunTorqueEnv,
                                  GaitRunMTGEnv)]
 
 

@@ -199,6 +199,7 @@ class _PendulumEnv(MTGMujocoEnv):
         self._check_can_step()
         action = self._validate_action(action)
         self._costs = {k: 0.0 for k in self._cost_names}
+        self._substeps.clear()  # (a diverged step returns before integrating its own)
         self._apply(action)
         self._steps_left -= 1
         terminated = self._steps_left == 0

@@ -8,7 +8,7 @@ Walker2d-v5 (a planar walker with the same physics timestep, 0.002 s, and
 ``mj_step`` rate of hat2d.xml divided by ``frame_skip`` (the ceiling of any env on that
 model). The MTG cost is profiled separately: one MTG evaluation, numpy and native.
 The vector envs (``gym.make_vec``, one mujoco.batch.Batch) are timed against Gymnasium's
-``SyncVectorEnv`` of as many Walker2d-v5, and PPO's training throughput with the batched
+``SyncVectorEnv`` of as many Walker2d-v5 (the pendulum's also against its own), and PPO's training throughput with the batched
 env against the DummyVecEnv of single envs (with the share of rollout collection).
 """
 
@@ -124,7 +124,11 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
                   (f"mtg_envs/GaitTrackMTG-v1 x{vector_envs} batch", "mtg_envs/GaitTrackMTG-v1",
                    {}),
                   (f"mtg_envs/GaitTrackTorque-v1 x{vector_envs} batch",
-                   "mtg_envs/GaitTrackTorque-v1", {})]
+                   "mtg_envs/GaitTrackTorque-v1", {}),
+                  # the pendulum's batch against its own SyncVectorEnv (Python MTGs)
+                  (f"mtg_envs/PendulumMTG-v1 x{vector_envs} batch", "mtg_envs/PendulumMTG-v1", {}),
+                  (f"mtg_envs/PendulumMTG-v1 x{vector_envs} sync", "mtg_envs/PendulumMTG-v1",
+                   {"vectorization_mode": "sync"})]
         for r in range(rounds):
             for label, env_id, kwargs in vcases:
                 rate = vector_steps_per_second(env_id, vector_envs, seconds, **kwargs)

@@ -16,7 +16,7 @@ Keys (TOML, top level unless noted)::
     algo = "PPO"                    # stable-baselines3 / sb3-contrib class name
     total_timesteps = 300000
     n_envs = 8                      # DummyVecEnv (in-process: fastest on 2 cores)
-    vec_env = "batch"               # optional, gait envs: one mujoco.batch.Batch of the
+    vec_env = "batch"               # optional: one mujoco.batch.Batch of the
                                     # n_envs (the plugin backends; rl/vector.py)
     seed = 0                        # default seed (the CLI's --seed overrides)
     normalize_obs = true            # VecNormalize statistics, saved with the model

@@ -1,6 +1,7 @@
-"""stable-baselines3 on the batched gait envs: a ``VecEnv`` over a Gymnasium vector env.
+"""stable-baselines3 on the batched envs: a ``VecEnv`` over a Gymnasium vector env.
 
-:class:`BatchVecEnv` adapts :class:`~mtg_envs.envs.gait_vector.GaitVectorEnv`
+:class:`BatchVecEnv` adapts :class:`~mtg_envs.envs.batched.BatchedVectorEnv` (gait and
+pendulum)
 (``AutoresetMode.SAME_STEP``) to SB3's ``VecEnv`` conventions: ``dones`` are
 ``terminated | truncated``, an ended env's last observation is
 ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]`` says a

@@ -62,10 +62,8 @@ class PendulumVectorEnv(BatchedVectorEnv):
         self._excitation = np.zeros((n, 2))  # the MTG actions held over the env step
         if self._mtg is not None:
             m = env.model
-            self._mtg_ids = self._mtg.actuator_ids
-            self._damper_ids = self._mtg._damper_ids
-            self._mtg_ctrl = m.actuator_ctrladr[self._mtg_ids]
-            self._act_adr = m.actuator_actadr[self._mtg_ids]
+            self._mtg_ctrl = m.actuator_ctrladr[self._mtg.actuator_ids]
+            self._act_adr = m.actuator_actadr[self._mtg.actuator_ids]
             self._reserve_id = env._reserve_id
         self._obs = None
 
@@ -143,9 +141,7 @@ class PendulumVectorEnv(BatchedVectorEnv):
         for s in range(k):
             act[s] = self._act[:, self._act_adr] if dynamics else self._excitation
             self.batch.step(nstep=1)
-            tau[s, :, :2] = self._force[:, self._mtg_ids]
-            if self._damper_ids is not None:
-                tau[s, :, :2] += self._force[:, self._damper_ids]
+            tau[s, :, :2] = self._mtg.torque_of(self._force)
             tau[s, :, 2] = self._ctrl[:, self._reserve_id]
         net = tau.sum(axis=2)
         costs = {"torque": h * 0.1 * np.einsum("sn,sn->n", net, net),

@@ -111,9 +111,16 @@ class PluginActuation:
     @property
     def torque(self) -> np.ndarray:
         """Each MTG's torque about its coordinate in the last step (N m)."""
-        force = self._data.actuator_force
-        tau = force[self.actuator_ids]
-        return tau + force[self._damper_ids] if self._damper_ids is not None else tau.copy()
+        return self.torque_of(self._data.actuator_force)
+
+    def torque_of(self, actuator_force) -> np.ndarray:
+        """Each MTG's torque (N m, a new array) from MuJoCo's ``actuator_force`` (``(nu,)``
+        of one MjData or ``(nsim, nu)`` of a batch): its actuator's force plus its
+        damper's (the implicit velocity term's share)."""
+        tau = actuator_force[..., self.actuator_ids]  # (a copy: fancy indexing)
+        if self._damper_ids is not None:
+            tau += actuator_force[..., self._damper_ids]
+        return tau
 
     @property
     def torque_options(self) -> MTGOptions:

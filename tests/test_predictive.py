@@ -87,3 +87,11 @@ def test_coarse_td_prediction_is_symmetric_at_speed_and_obeys_the_dynamics(td_mo
                                   "iterations", "stride_duration_s"}
     # the right foot carries load at the cycle's start (it was rotated to the heel strike)
     assert res.grf[0, 0, 2] > 20.0 or res.grf[1, 0, 2] > 20.0
+    # restarted from its own optimum on the same mesh, it stays there (no tracking run)
+    again = predictive.predict(subject01_trial(), td_model, "TD", speed=1.2,
+                               mesh_intervals=16, guess=res)
+    assert again.success
+    assert again.extra["cost"] == pytest.approx(res.extra["cost"], rel=1e-6)
+    with pytest.raises(ValueError, match="PredictionResult of a MTG prediction"):
+        predictive.predict(subject01_trial(), td_model, "MTG", speed=1.2,
+                           mesh_intervals=16, guess=res)

@@ -133,12 +133,15 @@ def check_request(model: mujoco.MjModel, kind, speed, duration_bounds, mesh_inte
 def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=None,
             duration_bounds=DURATION_BOUNDS, mesh_intervals=MESH_INTERVALS,
             scheme="trapezoidal", range_margin=RANGE_MARGIN, passive_and_damping=False,
-            **solver_kwargs) -> PredictionResult:
+            guess=None, **solver_kwargs) -> PredictionResult:
     """Predict a symmetric walking cycle; compare it with ``trial``'s right gait cycle.
 
     ``speed`` (m/s): the average speed over the floor; default the trial's own (its belt
     speed plus its pelvis' mean speed). ``trial`` gives the guess (the contact tracking
-    of its first right half cycle) and the measured cycle; not the cost.
+    of its first right half cycle) and the measured cycle; not the cost. ``guess``: a
+    previous :class:`PredictionResult` of the same model (e.g. on another mesh) to start
+    from instead of the contact tracking (the problem is not convex: where two guesses
+    end in different gaits, the lower ``extra["cost"]`` is the better optimum).
     """
     check_request(model, kind, 1.0 if speed is None else speed, duration_bounds,
                   mesh_intervals, scheme)
@@ -157,14 +160,21 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
         check_request(model, kind, speed, duration_bounds, mesh_intervals, scheme)
 
     # the guess: the contact tracking of the half cycle (TD, or MTG warm-started by TD)
-    guess = track(half, model, kind, scheme=scheme, grf="contact", mtg_params=mtg_params,
-                  mesh_intervals=mesh_intervals, passive_and_damping=passive_and_damping,
-                  print_level=0)
-    if not guess.success:
-        raise RuntimeError(f"the contact tracking that gives the guess failed "
-                           f"({guess.status}): no prediction attempted")
+    if guess is None:
+        tracking = track(half, model, kind, scheme=scheme, grf="contact",
+                         mtg_params=mtg_params, mesh_intervals=mesh_intervals,
+                         passive_and_damping=passive_and_damping, print_level=0)
+        if not tracking.success:
+            raise RuntimeError(f"the contact tracking that gives the guess failed "
+                               f"({tracking.status}): no prediction attempted")
+        start, tracking_deg = tracking.solution, tracking.mean_q_rmse_deg
+    elif not isinstance(guess, PredictionResult) or guess.model != kind:
+        raise ValueError(f"guess must be a PredictionResult of a {kind} prediction, got "
+                         f"{getattr(guess, 'model', type(guess).__name__)!r}")
+    else:
+        start, tracking_deg = guess.extra["solution"], guess.extra["guess_tracking_deg"]
     t_lo, t_hi = duration_bounds
-    T_guess = float(np.clip(guess.solution.T, t_lo, t_hi))
+    T_guess = float(np.clip(start.T, t_lo, t_hi))
 
     data = TrackingData(half.in_belt_frame(v_belt), model, mtg_params)
     opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
@@ -207,19 +217,19 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
     limited = model.jnt_limited.astype(bool)
     lo[:nq][limited] = np.maximum(lo[:nq][limited], model.jnt_range[limited, 0])
     hi[:nq][limited] = np.minimum(hi[:nq][limited], model.jnt_range[limited, 1])
-    x_start = guess.solution.x[0, tx]
+    x_start = start.x[0, tx]
     lo[tx], hi[tx] = x_start - 0.1, x_start + speed * t_hi + 0.1
     problem.x_bounds = (lo, hi)
     x_fixed = np.full(nx, np.nan)
     x_fixed[tx] = x_start
     problem.x_initial = x_fixed
-    s_pts = guess.solution.t / guess.solution.T
+    s_pts = start.t / start.T
 
     def at(arr, s):
         return np.array([np.interp(s, s_pts, arr[:, i]) for i in range(arr.shape[1])])
 
-    problem.x_guess = lambda s: at(guess.solution.x, s)
-    problem.u_guess = lambda s: at(guess.solution.u, s)
+    problem.x_guess = lambda s: at(start.x, s)
+    problem.u_guess = lambda s: at(start.u, s)
     sol = solve(problem, scheme=scheme, **solver_kwargs)
 
     # the full cycle: the half and its mirror, pelvis_tx moved on
@@ -255,7 +265,7 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
                        "measured": _vgrf_peaks(phase, grf_ref[:, 0, 2], bw)},
         measured_stride_duration_s=float(t_meas[-1]), time=time, q=q_full, grf=grf_full,
         q_measured=q_ref, grf_measured=grf_ref, coordinate_names=tuple(names), feet=feet,
-        extra={"guess_tracking_deg": guess.mean_q_rmse_deg, "half_cycle_s": sol.T,
+        extra={"guess_tracking_deg": tracking_deg, "half_cycle_s": sol.T,
                "cost": sol.cost, "solution": sol, "body_weight": bw})
 
 

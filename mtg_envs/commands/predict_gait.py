@@ -15,7 +15,8 @@ def add_arguments(p, parser_class) -> None:
     p.add_argument("--duration", nargs=2, type=float, default=None, metavar=("MIN", "MAX"),
                    help="bounds of the half cycle's duration, s (default 0.4 0.7)")
     p.add_argument("--intervals", type=int, default=None,
-                   help="mesh intervals of the half cycle (default 50, as Moco's example)")
+                   help="mesh intervals of the half cycle (None: 100, converged in the mesh "
+                        "study of docs/contact.md; Moco's example uses 50)")
 
 
 def run(args) -> int:

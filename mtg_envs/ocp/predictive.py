@@ -45,8 +45,10 @@ QDD_REF = 50.0    # rad/s^2 (m/s^2)
 ADOT_REF = 10.0   # 1/s
 W_QDD = 1e-1
 W_ADOT = 1e-3
-#: Default mesh: Moco's example's 50 intervals over the half cycle.
-MESH_INTERVALS = 50
+#: Default mesh: 100 intervals over the half cycle, the coarsest the mesh study in
+#: docs/contact.md found converged (TD: cost and angles at 100 and 200 agree within 0.1 %
+#: and 0.04 deg; at Moco's example's 50 the cost is 38 % higher and the knee stays stiff).
+MESH_INTERVALS = 100
 #: Default bounds of the half cycle's duration, s (subject01: 0.61 s; Moco's example 0.4-0.6).
 DURATION_BOUNDS = (0.4, 0.7)
 #: Default widening of the measured angles' ranges into the bounds, rad (10 deg). Moco's

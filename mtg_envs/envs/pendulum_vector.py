@@ -167,11 +167,13 @@ class PendulumVectorEnv(BatchedVectorEnv):
         with np.errstate(invalid="ignore", over="ignore"):
             goal = np.where(terminated & ~diverged, -env._goal_weight * (
                 (q - self._q_fin) ** 2 + env._goal_velocity_weight * qdot ** 2), 0.0)
-            running = sum(costs.values())
-        reward = np.where(diverged, 0.0, -running + goal)
-        info = {**{f"cost_{k}": np.where(diverged, 0.0, v) for k, v in costs.items()},
-                "reward_goal": goal, "reward_running": np.where(diverged, 0.0, -running),
-                **{k: np.where(diverged[:, None] if v.ndim > 1 else diverged, 0.0, v)
+        # a diverged simulation's terms are 0 (no cost of a NaN state can be computed)
+        costs = {k: np.where(diverged, 0.0, v) for k, v in costs.items()}
+        running = sum(costs.values())
+        reward = -running + goal
+        info = {**{f"cost_{k}": v for k, v in costs.items()},
+                "reward_goal": goal, "reward_running": -running,
+                **{k: np.where(diverged.reshape((-1,) + (1,) * (v.ndim - 1)), 0.0, v)
                    for k, v in torques.items()}}
         obs = self._observe()
         obs[diverged] = self._obs[diverged]  # the last finite observation

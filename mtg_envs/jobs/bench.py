@@ -8,7 +8,7 @@ Walker2d-v5 (a planar walker with the same physics timestep, 0.002 s, and
 ``mj_step`` rate of hat2d.xml divided by ``frame_skip`` (the ceiling of any env on that
 model). The MTG cost is profiled separately: one MTG evaluation, numpy and native.
 The vector envs (``gym.make_vec``, one mujoco.batch.Batch) are timed against Gymnasium's
-``SyncVectorEnv`` of as many Walker2d-v5 (the pendulum's also against its own), and PPO's training throughput with the batched
+``SyncVectorEnv`` of as many Walker2d-v5 (the pendulum's against its own SyncVectorEnv), and PPO's training throughput with the batched
 env against the DummyVecEnv of single envs (with the share of rollout collection).
 """
 
@@ -118,19 +118,23 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
             rates[label] = max(rates.get(label, 0.0), rate)
             if progress:
                 print(f"  round {r + 1}/{rounds} {label}: {rate:.0f} steps/s", flush=True)
-    vector = {}
+    vector, vector_refs = {}, {}  # label -> steps/s; label -> the row it is compared with
     if vector_envs:
-        vcases = [(f"{REFERENCE} x{vector_envs} sync", REFERENCE, {"vectorization_mode": "sync"}),
+        sync = {"vectorization_mode": "sync"}
+        walker = f"{REFERENCE} x{vector_envs} sync"
+        pendulum = f"mtg_envs/PendulumMTG-v1 x{vector_envs} sync"
+        vcases = [(walker, REFERENCE, sync, walker),
                   (f"mtg_envs/GaitTrackMTG-v1 x{vector_envs} batch", "mtg_envs/GaitTrackMTG-v1",
-                   {}),
+                   {}, walker),
                   (f"mtg_envs/GaitTrackTorque-v1 x{vector_envs} batch",
-                   "mtg_envs/GaitTrackTorque-v1", {}),
+                   "mtg_envs/GaitTrackTorque-v1", {}, walker),
                   # the pendulum's batch against its own SyncVectorEnv (Python MTGs)
-                  (f"mtg_envs/PendulumMTG-v1 x{vector_envs} batch", "mtg_envs/PendulumMTG-v1", {}),
-                  (f"mtg_envs/PendulumMTG-v1 x{vector_envs} sync", "mtg_envs/PendulumMTG-v1",
-                   {"vectorization_mode": "sync"})]
+                  (pendulum, "mtg_envs/PendulumMTG-v1", sync, pendulum),
+                  (f"mtg_envs/PendulumMTG-v1 x{vector_envs} batch", "mtg_envs/PendulumMTG-v1", {},
+                   pendulum)]
+        vector_refs = {label: ref for label, _, _, ref in vcases}
         for r in range(rounds):
-            for label, env_id, kwargs in vcases:
+            for label, env_id, kwargs, _ in vcases:
                 rate = vector_steps_per_second(env_id, vector_envs, seconds, **kwargs)
                 vector[label] = max(vector.get(label, 0.0), rate)
                 if progress:
@@ -153,12 +157,11 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
         ratio_raw = f"{rate / (raw / 4):.2f}" if "GaitTrack" in env_id else ""
         print(f"{env_id:40s} {rate:9.0f} {rate / ref:14.3f} {ratio_raw:>7s}")
     print(f"{'raw mj_step, hat2d.xml (per physics step)':40s} {raw:9.0f}")
+    vector_ratio = {k: v / vector[vector_refs[k]] for k, v in vector.items()}
     if vector:
-        vref = vector[f"{REFERENCE} x{vector_envs} sync"]
-        print(f"\n{'vector env (steps/s of all envs)':40s} {'steps/s':>9s} "
-              f"{'/ ' + REFERENCE + ' sync':>19s}")
+        print(f"\n{'vector env (steps/s of all envs)':40s} {'steps/s':>9s} {'ratio':>7s}  to")
         for label, rate in vector.items():
-            print(f"{label:40s} {rate:9.0f} {rate / vref:19.3f}")
+            print(f"{label:40s} {rate:9.0f} {vector_ratio[label]:7.3f}  {vector_refs[label]}")
     for vec_env, p in ppo.items():
         print(f"PPO on GaitTrackMTG-v1 x{vector_envs}, {vec_env:5s}: {p['steps_per_second']:.0f} "
               f"steps/s, {100 * p['rollout_share']:.0f} % of the wall time collecting rollouts "
@@ -173,8 +176,7 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
                                                 if "GaitTrack" in k},
                "mtg_call_us": mtg_us,
                "vector_steps_per_second": vector,
-               "vector_ratio_to_reference": ({k: v / vector[f"{REFERENCE} x{vector_envs} sync"]
-                                              for k, v in vector.items()} if vector else {}),
+               "vector_ratio_to_reference": vector_ratio, "vector_reference": vector_refs,
                "ppo": ppo}
     print(json.dumps(figures))
     return figures

@@ -143,10 +143,7 @@ def export_policy(run_dir, dest, checkpoint=None):
 
 def _wall_at(run_dir, steps):
     """The run's wall time (s) at its learning curve's point ``steps`` (None if absent)."""
-    path = os.path.join(run_dir, "eval.csv")
-    if os.path.exists(path):
-        for row in open(path).read().splitlines()[1:]:
-            cells = row.split(",")
-            if int(cells[0]) == int(steps):
-                return float(cells[1])
-    return None
+    from ..rl.report import learning_curve
+
+    return next((float(r["wall_s"]) for r in learning_curve(run_dir)
+                 if int(r["timesteps"]) == int(steps)), None)

@@ -3,7 +3,6 @@ task, and learning curves (``eval.csv``) of runs on the same axes (matplotlib, A
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 
@@ -11,6 +10,7 @@ import numpy as np
 
 from ..envs import env_kinds
 from .ocp_reference import gait_ocp
+from .report import learning_curve
 
 def write_figures(folder, items):
     try:
@@ -133,11 +133,7 @@ def plot_learning_curves(run_dirs, path, labels=None, metrics=None):
     labels = labels or [os.path.basename(d) for d in run_dirs]
     curves, kept = [], []  # runs without an eval.csv (or an empty one) are left out
     for d, lab in zip(run_dirs, labels):
-        f = os.path.join(d, "eval.csv")
-        if not os.path.exists(f):
-            continue
-        with open(f) as fh:
-            rows = list(csv.DictReader(fh))
+        rows = learning_curve(d)
         if rows:
             curves.append({k: np.array([float(r[k]) for r in rows]) for k in rows[0]})
             kept.append(lab)

@@ -30,20 +30,26 @@ def gait_target(config):
     return GAIT_TARGETS[(kind, bool(config.eval_kwargs().get("assist", False)))]
 
 
+def learning_curve(run_dir) -> list[dict]:
+    """The rows of a run's (or policy's) eval.csv as dicts of strings (``timesteps``,
+    ``wall_s`` and the metrics), in order; ``[]`` without one."""
+    path = os.path.join(run_dir, "eval.csv")
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
 def steps_to_criterion(run_dir, full_fraction, max_rmse=None):
     """The first evaluation (env steps) of a run's eval.csv that meets the criterion, or
     None if none does."""
-    path = os.path.join(run_dir, "eval.csv")
-    if not os.path.exists(path):
-        return None
-    with open(path) as f:
-        for row in csv.DictReader(f):
-            ok = float(row.get("full_fraction", 0) or 0) >= full_fraction
-            if max_rmse is not None:
-                rmse = row.get("mean_joint_tracking_rmse_deg")
-                ok = ok and rmse not in (None, "") and float(rmse) <= max_rmse
-            if ok:
-                return int(row["timesteps"])
+    for row in learning_curve(run_dir):
+        ok = float(row.get("full_fraction", 0) or 0) >= full_fraction
+        if max_rmse is not None:
+            rmse = row.get("mean_joint_tracking_rmse_deg")
+            ok = ok and rmse not in (None, "") and float(rmse) <= max_rmse
+        if ok:
+            return int(row["timesteps"])
     return None
 
 

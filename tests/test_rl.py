@@ -286,6 +286,8 @@ def test_imitation_tables_are_checked():
         parse_config({**base, "imitation": {"steps": 0}}, "x")
     with pytest.raises(ConfigError, match="beta must be in"):
         parse_config({**base, "imitation": {"beta": 2}}, "x")
+    with pytest.raises(ConfigError, match="policy_iterations must be a non-negative"):
+        parse_config({**base, "imitation": {"policy_iterations": -1}}, "x")
 
 
 def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, subject01):
@@ -298,12 +300,15 @@ def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, sub
     from mtg_envs.rl.training import load_run, train
 
     cfg = tiny(load_config("gait-td-dagger-ppo"), total_timesteps=1200, eval_freq=10_000,
-               imitation={"expert": "tvlqr", "iterations": 2, "steps": 400, "epochs": 30,
+               imitation={"expert": "tvlqr", "iterations": 1, "policy_iterations": 1,
+                          "steps": 400, "epochs": 30,
                           "critic_warmup": 100_000})  # the actor frozen through the PPO
 
     run = train(cfg, seed=0, run_dir=str(tmp_path / "run"))
     info = json.loads(open(os.path.join(run, "run.json")).read())
     assert info["imitation"]["steps"] == 800 and info["timesteps"] >= 1200
+    # the expert's iteration, then one of the policy alone (beta 0)
+    assert [it["beta"] for it in info["imitation"]["iterations"]] == [1.0, 0.0]
     rows = open(os.path.join(run, "eval.csv")).read().splitlines()
     assert rows[1].startswith("800,")  # the first point: right after the imitation
     # held-out states (another seed): the fitted policy is near the expert, an untrained

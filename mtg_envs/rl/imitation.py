@@ -13,7 +13,9 @@ tasks drawn as the env draws them (seeded), each solved once, every step of each
 trajectory a label (:meth:`~mtg_envs.control.PendulumOCPExpert.demonstration`). DAgger
 (Ross et al. 2011) follows: iteration ``i`` (counted from 1 after behaviour cloning, from
 0 without it) plays, at each step, the expert's action with probability ``beta ** i``
-and the policy's otherwise, perturbed by Gaussian noise of std ``noise`` (agent units;
+and the policy's otherwise (the last ``policy_iterations`` play the policy alone, beta 0,
+as Ross et al.'s DAgger ends: the states where the policy on its own fails get labels),
+perturbed by Gaussian noise of std ``noise`` (agent units;
 DART, Laskey et al. 2017: states beside the expert's path), and labels every visited
 state with the expert's action; the policy's action mean is fitted to all labels so far
 (mean squared error on the normalised observations, the observation statistics updated
@@ -25,8 +27,8 @@ the first ``critic_warmup`` env steps of it only the value function learns (the 
 parameters frozen, :func:`critic_warmup`): a fresh critic's advantages are noise, and
 PPO's first updates on them can undo the imitation (docs: rl).
 
-Keys: ``expert`` ("tvlqr"), ``trajectories`` (0), ``iterations`` (4), ``steps`` (env steps
-per iteration, 20000), ``beta`` (0.5), ``noise`` (0.0), ``epochs`` (20), ``batch_size``
+Keys: ``expert`` ("tvlqr"), ``trajectories`` (0), ``iterations`` (4), ``policy_iterations``
+(0), ``steps`` (env steps per iteration, 20000), ``beta`` (0.5), ``noise`` (0.0), ``epochs`` (20), ``batch_size``
 (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0), ``critic_warmup`` (env steps, 0: none).
 The imitation's env steps count as training steps (the learning curve's x axis starts
 after them), and its wall time, every expert solve included, as the run's; the
@@ -39,7 +41,8 @@ import time
 
 import numpy as np
 
-DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "steps": 20_000,
+DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "policy_iterations": 0,
+            "steps": 20_000,
             "beta": 0.5, "noise": 0.0, "epochs": 20, "batch_size": 256, "learning_rate": 1e-3,
             "log_std": -2.0, "critic_warmup": 0}
 #: Experts by name, and the env family each serves.
@@ -59,9 +62,10 @@ def check(table: dict, where: str) -> None:
     if table.get("trajectories", 0) and expert != "ocp":
         raise ValueError(f"{where}: [imitation] trajectories (behaviour cloning on OCP "
                          "solutions) needs expert = \"ocp\"")
-    for key in ("trajectories", "iterations", "steps", "epochs", "batch_size", "critic_warmup"):
+    for key in ("trajectories", "iterations", "policy_iterations", "steps", "epochs",
+                "batch_size", "critic_warmup"):
         v = table.get(key, DEFAULTS[key])
-        low = 0 if key in ("critic_warmup", "trajectories") else 1
+        low = 0 if key in ("critic_warmup", "trajectories", "policy_iterations") else 1
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise ValueError(f"{where}: [imitation] {key} must be a "
                              f"{'non-negative' if low == 0 else 'positive'} integer, got {v!r}")
@@ -197,8 +201,9 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
                                       "loss": loss, "label_variance": spread,
                                       "wall_s": time.perf_counter() - t0}
         first = 1
-    for it in range(opts["iterations"]):
-        beta = opts["beta"] ** (it + first)
+    total = opts["iterations"] + opts["policy_iterations"]
+    for it in range(total):
+        beta = opts["beta"] ** (it + first) if it < opts["iterations"] else 0.0
         obs, _ = env.reset(seed=episode_seed)
         _reset(expert)
         episode_seed += 1
@@ -224,7 +229,7 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
                 episode_seed += 1
         obs_all.append(np.array(X_it))
         act_all.append(np.array(Y_it))
-        n, loss, spread = fit(obs_all[-1], f"{it + 1}/{opts['iterations']} (beta {beta:.3g})")
+        n, loss, spread = fit(obs_all[-1], f"{it + 1}/{total} (beta {beta:.3g})")
         stats["iterations"].append({"beta": beta, "samples": n, "loss": loss,
                                     "label_variance": spread, "episodes_ended": episodes})
         episodes = 0

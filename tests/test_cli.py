@@ -187,6 +187,7 @@ def test_jobs_degrade_without_matplotlib(tmp_path, monkeypatch, capsys):
     (["track-contact", "--models", "TD", "MTG-fitted"], "needs --fitted-table"),
     (["control-gait", "--model", "MTG-fitted"], "needs --fitted-table"),
     (["control-gait", "--model", "PD"], "unknown --model 'PD'"),
+    (["control-gait", "--motion", "hopping"], "unknown --motion .hopping.; known: walking, running"),
     (["gait-id", "--trial", "ik.mot", "grf.mot"], "--trial takes 3 or 4 files"),
     (["fit-mtg", "--trial", "ik.mot"], "--trial takes 3 or 4 files"),
     (["fit-mtg", "--trial", "/no/ik.mot", "/no/grf.mot", "/no/loads.xml"], "no such file"),

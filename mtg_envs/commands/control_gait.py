@@ -9,6 +9,10 @@ from ._common import UserError, add_model_arguments, check_model
 
 def add_arguments(p, parser_class) -> None:
     add_model_arguments(p)
+    p.add_argument("--motion", default="walking",
+                   help="walking (subject01, GaitTrack*-v1) or running (subject02, "
+                        "GaitRun*-v1; its data beside MTG_ENVS_DATA's or fetched with "
+                        "`mtg-envs data fetch --dataset subject02-running`)")
     p.add_argument("--episodes", type=int, default=10, help="seeded episodes (default 10)")
     p.add_argument("--seed", type=int, default=1000,
                    help="first episode seed (default 1000; the controller's weights were "
@@ -17,15 +21,19 @@ def add_arguments(p, parser_class) -> None:
 
 
 def run(args) -> int:
-    from ..jobs.control_gait import MODELS, run_control_gait
+    from ..jobs.control_gait import MODELS, MOTIONS, run_control_gait
 
     check_model(args, MODELS)
+    if args.motion not in MOTIONS:
+        raise UserError(f"unknown --motion {args.motion!r}; known: {', '.join(MOTIONS)}")
     if args.episodes < 1:
         raise UserError(f"--episodes must be at least 1, got {args.episodes}")
     if args.seed < 0:
         raise UserError(f"--seed must be >= 0, got {args.seed}")
-    from ..data import subject01_trial
+    from ..data import subject01_trial, subject02_running_trial
 
-    subject01_trial()  # the data are there, before any solve
-    run_control_gait(args.out, args.model, args.fitted_table, args.episodes, args.seed)
+    # the data are there, before any solve
+    (subject02_running_trial if args.motion == "running" else subject01_trial)()
+    run_control_gait(args.out, args.model, args.fitted_table, args.episodes, args.seed,
+                     motion=args.motion)
     return 0

@@ -1,8 +1,10 @@
 """The tracking optimum as a feedback controller in a gait env: ``mtg-envs control-gait``.
 
 Builds :class:`mtg_envs.control.CycleLQR` around the periodic contact-tracking optimum of
-the env's own cycle (TD: ``GaitTrackTorque-v1``; MTG: ``GaitTrackMTG-v1`` with Table 3
-or a fitted table; smooth contact, no assist) and plays seeded 1000-step episodes:
+the env's own cycle (walking, subject01: TD ``GaitTrackTorque-v1``, MTG
+``GaitTrackMTG-v1``; running, subject02: ``GaitRunTorque-v1``, ``GaitRunMTG-v1``; MTGs
+with Table 3 or a fitted table; smooth contact, no assist) and plays seeded 1000-step
+episodes:
 
 * open loop: the optimum's controls alone (the nominal actions by reference frame),
   how long the joint angles stay within 5 deg (RMS over the joints) of the reference;
@@ -23,18 +25,22 @@ import time
 import numpy as np
 
 MODELS = ("TD", "MTG", "MTG-fitted")
+#: The env ids by motion: (torque-driven, MTG-driven).
+MOTIONS = {"walking": ("mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1"),
+           "running": ("mtg_envs/GaitRunTorque-v1", "mtg_envs/GaitRunMTG-v1")}
 DRIFT_DEG = 5.0
 
 
-def _env(model, fitted_table):
+def _env(model, fitted_table, motion="walking"):
     import gymnasium as gym
 
     import mtg_envs  # noqa: F401
 
+    torque_id, mtg_id = MOTIONS[motion]
     if model == "TD":
-        return gym.make("mtg_envs/GaitTrackTorque-v1")
+        return gym.make(torque_id)
     table = fitted_table if model == "MTG-fitted" else "hat2d"
-    return gym.make("mtg_envs/GaitTrackMTG-v1", mtg_params=table)
+    return gym.make(mtg_id, mtg_params=table)
 
 
 def open_loop_drift(env, ctrl, seeds, steps=500):
@@ -57,14 +63,14 @@ def open_loop_drift(env, ctrl, seeds, steps=500):
 
 
 def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1000,
-                     plot=True):
+                     plot=True, motion="walking"):
     from ..control import CycleLQR
     from ..rl.evaluation import run_episodes, summarise
 
     os.makedirs(out_dir, exist_ok=True)
-    env = _env(model, fitted_table)
+    env = _env(model, fitted_table, motion)
     env.reset(seed=seed)
-    print(f"control-gait: {model}: periodic contact-tracking OCP of the env's cycle, then "
+    print(f"control-gait: {model}, {motion}: periodic contact-tracking OCP of the env's cycle, then "
           f"TVLQR ...", flush=True)
     t0 = time.perf_counter()
     ctrl = CycleLQR.from_ocp(env)
@@ -84,7 +90,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
                     "mean_joint_rmse_deg": float(np.mean(
                         list(r["tracking_rmse_deg"].values())))} for r in records]
     full_rmse = [e["mean_joint_rmse_deg"] for e in per_episode if e["full"]]
-    out = {"model": model, "env": env.spec.id, "fitted_table": fitted_table,
+    out = {"model": model, "motion": motion, "env": env.spec.id, "fitted_table": fitted_table,
            "controller": "periodic TVLQR around the periodic contact-tracking optimum",
            "ocp_mean_q_rmse_deg": res.mean_q_rmse_deg, "ocp_success": res.success,
            "ocp_iterations": res.solution.iterations, "ocp_solve_s": res.solution.solve_s,

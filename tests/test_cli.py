@@ -187,7 +187,7 @@ def test_jobs_degrade_without_matplotlib(tmp_path, monkeypatch, capsys):
     (["track-contact", "--models", "TD", "MTG-fitted"], "needs --fitted-table"),
     (["control-gait", "--model", "MTG-fitted"], "needs --fitted-table"),
     (["control-gait", "--model", "PD"], "unknown --model 'PD'"),
-    (["control-gait", "--motion", "hopping"], "unknown --motion .hopping.; known: walking, running"),
+    (["control-gait", "--motion", "hopping"], "unknown --motion 'hopping'; known: walking, running"),
     (["gait-id", "--trial", "ik.mot", "grf.mot"], "--trial takes 3 or 4 files"),
     (["fit-mtg", "--trial", "ik.mot"], "--trial takes 3 or 4 files"),
     (["fit-mtg", "--trial", "/no/ik.mot", "/no/grf.mot", "/no/loads.xml"], "no such file"),
@@ -203,6 +203,22 @@ def test_user_errors_are_one_line_before_any_work(argv, message, capsys, tmp_pat
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("mtg-envs: ") and message in err[0]
     assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_a_cycle_the_model_cannot_follow_is_one_line(subject01, tmp_path, capsys, monkeypatch):
+    """control-gait whose tracking OCP fails (the fitted MTGs on running: infeasible with
+    the excitation bounds, measured) says so in one line, not a traceback."""
+    import mtg_envs.jobs.control_gait as job
+    from mtg_envs.control import NominalCycleError
+
+    def fails(*args, **kwargs):
+        raise NominalCycleError("the periodic contact-tracking OCP of mtg_envs/GaitTrackMTG-v1's "
+                                "cycle failed (Infeasible_Problem_Detected): no nominal cycle")
+    monkeypatch.setattr(job, "run_control_gait", fails)
+    assert main(["control-gait", "--model", "MTG", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("mtg-envs: the periodic contact-tracking OCP")
+    assert "Infeasible_Problem_Detected" in err[0] and "capacity" in err[0]
 
 
 def test_a_malformed_osim_is_one_line(tmp_path, capsys):

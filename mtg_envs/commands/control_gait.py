@@ -34,6 +34,12 @@ def run(args) -> int:
 
     # the data are there, before any solve
     (subject02_running_trial if args.motion == "running" else subject01_trial)()
-    run_control_gait(args.out, args.model, args.fitted_table, args.episodes, args.seed,
-                     motion=args.motion)
+    from ..control import NominalCycleError
+
+    try:
+        run_control_gait(args.out, args.model, args.fitted_table, args.episodes, args.seed,
+                         motion=args.motion)
+    except NominalCycleError as e:  # the model cannot follow the cycle: say so in one line
+        raise UserError(f"{e} (the MTG table may lack the capacity for this motion: "
+                        "docs/your-own-data.md)") from None
     return 0

@@ -10,6 +10,6 @@
 
 from .linearize import get_state, linearize, set_state, transition
 from .pendulum_expert import PendulumOCPExpert
-from .tvlqr import CycleLQR, periodic_lqr
+from .tvlqr import CycleLQR, NominalCycleError, periodic_lqr
 
-__all__ = ["CycleLQR", "PendulumOCPExpert", "get_state", "linearize", "periodic_lqr", "set_state", "transition"]
+__all__ = ["CycleLQR", "NominalCycleError", "PendulumOCPExpert", "get_state", "linearize", "periodic_lqr", "set_state", "transition"]

@@ -84,6 +84,10 @@ DEFAULT_TOLERANCE = {"angle": np.radians(8.0), "pelvis_position": 0.02, "angular
 DEFAULT_ACTION_TOLERANCE = {"TD": 0.2, "MTG": 0.4}
 
 
+class NominalCycleError(RuntimeError):
+    """The tracking OCP that gives :class:`CycleLQR` its nominal cycle did not solve."""
+
+
 class CycleLQR:
     """Periodic time-varying LQR around a nominal cycle of a gait env (module doc).
 
@@ -153,7 +157,9 @@ class CycleLQR:
             result = tracking_ocp(env, periodic=True, excitation_bounds=bool(
                 act is not None and act.activation_dynamics))
         if not result.success:
-            raise RuntimeError(f"the tracking OCP failed ({result.status}): no nominal cycle")
+            raise NominalCycleError(
+                f"the periodic contact-tracking OCP of {env.spec.id if env.spec else 'the env'}"
+                f"'s cycle failed ({result.status}): no nominal cycle for the TVLQR")
         ocp_s = time.perf_counter() - t0
         x, u = ocp_nominal(env, result)
         ctrl = cls(env, x, u, **kwargs)

@@ -145,7 +145,7 @@ def test_resume_continues_a_run_to_its_budget(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["gait-td-assist-warm-ppo", "gait-mtg-ppo"])
-def test_gait_training_smoke(tmp_path, subject01, name):
+def test_gait_training_smoke(tmp_path, subject01, name, capsys):
     cfg = tiny(load_config(name), eval_env_kwargs={"reset_noise_scale": 0.0})
     run, result = _train_evaluate_twice(cfg, tmp_path)
     s = result["summary"]
@@ -165,6 +165,10 @@ def test_gait_training_smoke(tmp_path, subject01, name):
     from mtg_envs.jobs.evaluate import run_evaluation
 
     run_evaluation([run], episodes=1, out_dir=str(tmp_path / "evaluation"), figures=False)
+    # it prints the paths it wrote, as they are
+    written = capsys.readouterr().out.strip().splitlines()[-1]
+    json_path = tmp_path / "evaluation" / name / "evaluation.json"
+    assert json_path.is_file() and str(json_path) in written and "<config>" not in written
     row = (tmp_path / "evaluation" / "results.md").read_text().splitlines()[-1]
     ocp = result["ocp"][result["model"]]
     assisted = "assist" in name

@@ -142,6 +142,7 @@ def run_evaluation(run_dirs, episodes=None, out_dir="out/evaluate", seed=REPORT_
             print(f"wrote {path} (every run on the same axes)")
     with open(os.path.join(out_dir, "results.md"), "w") as f:
         f.write(results_markdown(summary))
-    print(f"\nwrote {out_dir}/<config>/evaluation.json, {out_dir}/results.md"
+    written = [os.path.join(out_dir, name, "evaluation.json") for name in groups]
+    print(f"\nwrote {', '.join(written)}, {os.path.join(out_dir, 'results.md')}"
           + (" and figures" if figures else ""))
     return summary

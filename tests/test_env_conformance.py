@@ -219,11 +219,16 @@ def test_divergence_ends_the_episode_the_same_way_in_every_env(variant):
     env_id, kwargs = variant
     env = gym.make(env_id, **kwargs)
     env.reset(seed=0)
-    obs, *_ = env.step(env.action_space.low)
+    obs, _, _, _, usual = env.step(env.action_space.low)
     env.unwrapped.data.qvel[0] = np.nan
     out, reward, terminated, truncated, info = env.step(env.action_space.low)
     assert terminated and not truncated and reward == 0.0
     assert info["termination"] == "non-finite state"
+    # the step's info has a finite step's keys (its reward terms 0), so that a logger or
+    # wrapper reading them does not fail on the one step that diverged
+    assert set(info) - {"termination"} == set(usual) - {"termination"}
+    terms = [k for k in info if k.startswith(("reward_", "cost_"))]
+    assert terms and all(info[k] == 0.0 for k in terms)
     np.testing.assert_array_equal(out, obs)
     with pytest.raises(RuntimeError, match="call reset"):
         env.step(env.action_space.low)

@@ -54,7 +54,7 @@ from ..checks import flag, interval, positive_int, real
 from ..models.planar import JOINTS, PELVIS  # noqa: F401  (the HAT's coordinate names)
 from ..mtg import HAT2D, MTGOptions, MTGSet, load_table
 from .base import MTGMujocoEnv
-from .gait_task import TERMINATIONS, GaitTask, mean_square
+from .gait_task import REWARD_TERMS, TERMINATIONS, GaitTask, mean_square
 from .reference import CyclicReference
 
 #: Ground contact of the gait envs (``contact=`` kwarg): see the module docstring.
@@ -304,7 +304,8 @@ class _GaitTrackEnv(MTGMujocoEnv):
         effort, residual = self._apply(action)
         self._step_index += 1
         if not self._state_is_finite():  # the statistics so far, without the NaN step
-            return self._diverged({"phase": self.ref.phase(self._step_index),
+            return self._diverged({**{f"reward_{k}": 0.0 for k in REWARD_TERMS},
+                                   "phase": self.ref.phase(self._step_index),
                                    **self.episode_statistics()})
         d = self.data
         frames = self._frames()

@@ -204,8 +204,11 @@ class _PendulumEnv(MTGMujocoEnv):
         self._steps_left -= 1
         terminated = self._steps_left == 0
         q, qdot = float(self.data.qpos[0]), float(self.data.qvel[0])
-        if not self._state_is_finite():
-            return self._diverged({})
+        if not self._state_is_finite():  # the step's terms are 0, under the usual keys
+            self._substeps.clear()
+            return self._diverged({**{f"cost_{k}": 0.0 for k in self._cost_names},
+                                   "reward_goal": 0.0, "reward_running": 0.0,
+                                   **self._zero_torque_info()})
         self._record_end(terminated)
         goal = 0.0
         if terminated:
@@ -268,6 +271,9 @@ class PendulumTorqueEnv(_PendulumEnv, utils.EzPickle):
         self._costs["torque"] = h * 0.1 * float(tau @ tau)
         self._costs["qacc"] = h * 0.01 * float(qacc @ qacc)
         return {"tau": float(tau.mean())}
+
+    def _zero_torque_info(self):
+        return {"tau": 0.0}
 
 
 class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
@@ -357,3 +363,7 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
         return {"tau": float(flexor + extensor + reserve), "tau_flexor": float(flexor),
                 "tau_extensor": float(extensor), "tau_reserve": float(reserve),
                 "activation": self.activation.copy()}
+
+    def _zero_torque_info(self):
+        return {"tau": 0.0, "tau_flexor": 0.0, "tau_extensor": 0.0, "tau_reserve": 0.0,
+                "activation": np.zeros_like(self.activation)}

@@ -106,7 +106,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
     with open(os.path.join(out_dir, "results.json"), "w") as f:
         json.dump(out, f, indent=1, default=float)
     if plot:
-        _plot(records[0], env, os.path.join(out_dir, "episodes.png"), model)
+        _plot(records[0], env, os.path.join(out_dir, "episodes.png"), model, motion)
     rm = out["mean_joint_rmse_deg_full"]
     print(f"  open loop within {DRIFT_DEG:g} deg for {out['open_loop_within_5deg_s']['mean']:.2f} s "
           f"(mean of {episodes}); feedback: {100 * out['full_fraction']:.0f} % full "
@@ -116,7 +116,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
     return out
 
 
-def _plot(record, env, path, model):
+def _plot(record, env, path, model, motion="walking"):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -134,7 +134,7 @@ def _plot(record, env, path, model):
         ax.set_ylabel(f"{j}\n(deg)", fontsize=8)
     axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"{model}: TVLQR around the contact-tracking optimum, seed "
+    fig.suptitle(f"{model}, {motion}: TVLQR around the contact-tracking optimum, seed "
                  f"{record['seed']} ({'full' if record['full'] else 'fell'})")
     fig.tight_layout()
     fig.savefig(path, dpi=90)

@@ -205,7 +205,6 @@ class _PendulumEnv(MTGMujocoEnv):
         terminated = self._steps_left == 0
         q, qdot = float(self.data.qpos[0]), float(self.data.qvel[0])
         if not self._state_is_finite():  # the step's terms are 0, under the usual keys
-            self._substeps.clear()
             return self._diverged({**{f"cost_{k}": 0.0 for k in self._cost_names},
                                    "reward_goal": 0.0, "reward_running": 0.0,
                                    **self._zero_torque_info()})

@@ -184,6 +184,9 @@ def test_jobs_degrade_without_matplotlib(tmp_path, monkeypatch, capsys):
     (["predict-gait", "--model", "Hill"], "unknown --model 'Hill'"),
     (["predict-gait", "--duration", "0.7", "0.5"], "contradict each other"),
     (["predict-gait", "--speed", "7"], "outside walking's"),
+    (["predict-gait", "--starts", "td"], "--starts: the start 'td' (from the TD prediction) "
+                                         "is for the MTG models"),
+    (["predict-gait", "--model", "MTG", "--starts", "random"], "unknown start 'random'"),
     (["track-contact", "--models", "TD", "MTG-fitted"], "needs --fitted-table"),
     (["control-gait", "--model", "MTG-fitted"], "needs --fitted-table"),
     (["control-gait", "--model", "PD"], "unknown --model 'PD'"),

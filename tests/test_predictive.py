@@ -92,6 +92,61 @@ def test_coarse_td_prediction_is_symmetric_at_speed_and_obeys_the_dynamics(td_mo
                                mesh_intervals=16, guess=res)
     assert again.success
     assert again.extra["cost"] == pytest.approx(res.extra["cost"], rel=1e-6)
-    with pytest.raises(ValueError, match="PredictionResult of a MTG prediction"):
-        predictive.predict(subject01_trial(), td_model, "MTG", speed=1.2,
-                           mesh_intervals=16, guess=res)
+    import dataclasses
+
+    with pytest.raises(ValueError, match="PredictionResult of a TD prediction, got 'MTG'"):
+        predictive.predict(subject01_trial(), td_model, "TD", speed=1.2, mesh_intervals=16,
+                           guess=dataclasses.replace(res, model="MTG"))
+    _check_mtg_start_from(res)
+
+
+def _check_mtg_start_from(td_result):
+    """An MTG guess from a TD prediction: the TD states and controls, activation rates
+    zero, and activations whose pulling MTGs give the TD torques (where not clipped)."""
+    from mtg_envs.assets_path import asset_path
+    from mtg_envs.data import subject01_trial
+    from mtg_envs.mtg import HAT2D, MTGOptions, joint_torques
+    from mtg_envs.ocp.tracking import TrackingData
+
+    mtg_model = mujoco.MjModel.from_xml_path(asset_path("hat2d_mtg.xml"))
+    data = TrackingData(subject01_trial().half_cycle("calcn_r"), mtg_model, HAT2D)
+    opts = MTGOptions(smooth_fv=True)
+    td = td_result.extra["solution"]
+    nq, n_td = mtg_model.nv, td.u.shape[1]
+    start = predictive._mtg_start_from_td(td, data, opts, nq)
+    assert start.x.shape == (len(td.t), 2 * nq + 14) and start.T == td.T
+    np.testing.assert_array_equal(start.x[:, :2 * nq], td.x)
+    np.testing.assert_array_equal(start.u[:, :n_td], td.u)
+    assert not start.u[:, n_td:].any()
+    P, checked = HAT2D.arrays(), 0
+    for i in range(len(td.t)):
+        a = start.x[i, 2 * nq:]
+        q, qd = td.x[i, data.hat_dofs], td.x[i, nq:][data.hat_dofs]
+        tau_mtg = joint_torques(q, qd, a, P, opts)[1]
+        want = td.u[i, nq:][data.hat_tau_cols]
+        for j in range(7):  # the pulling MTG gives the torque (its antagonist at the floor)
+            k = 2 * j + int(np.argmax(a[2 * j:2 * j + 2]))
+            if 0.01 < a[k] < 1.0:
+                assert tau_mtg[k] == pytest.approx(want[j], rel=1e-9, abs=1e-9)
+                checked += 1
+    assert checked > 3 * len(td.t)  # most joints are within the MTGs' capacity
+
+
+def test_multi_start_keeps_the_lowest_cost_and_lists_every_start(tmp_path):
+    import json
+
+    from mtg_envs.jobs.predict_gait import run_predict_gait
+
+    summary = run_predict_gait(str(tmp_path), "MTG", speed=1.2, mesh_intervals=16,
+                               plot=False, starts=("tracking", "td"))
+    with open(tmp_path / "results.json") as f:
+        written = json.load(f)
+    assert written == json.loads(json.dumps(summary))
+    starts = {s["start"]: s for s in written["starts"]}
+    assert list(starts) == ["tracking", "td"]
+    ok = [s for s in starts.values() if s["success"]]
+    assert ok, starts
+    best = min(ok, key=lambda s: s["cost"])
+    assert written["start"] == best["start"]
+    assert written["mean_q_rmse_deg"] == pytest.approx(best["mean_q_rmse_deg"])
+    assert written["iterations"] == best["iterations"]

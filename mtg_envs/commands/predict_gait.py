@@ -17,6 +17,10 @@ def add_arguments(p, parser_class) -> None:
     p.add_argument("--intervals", type=int, default=None,
                    help="mesh intervals of the half cycle (None: 100, converged in the mesh "
                         "study of docs/contact.md; Moco's example uses 50)")
+    p.add_argument("--starts", nargs="+", default=["tracking"], metavar="START",
+                   help="initial guesses of a multi-start, the lowest cost kept: 'tracking' "
+                        "(the contact tracking; default), 'td' (MTG models: the TD "
+                        "prediction)")
 
 
 def run(args) -> int:
@@ -30,9 +34,16 @@ def run(args) -> int:
         raise UserError(f"--speed {args.speed:g} m/s is outside walking's (0, 3] m/s")
     if args.intervals is not None and args.intervals < 10:
         raise UserError(f"--intervals must be at least 10, got {args.intervals}")
+    from ..jobs.predict_gait import check_starts
+
+    try:
+        starts = check_starts(args.model, args.starts)
+    except ValueError as e:
+        raise UserError(f"--starts: {e}") from None
     from ..data import subject01_trial
 
     subject01_trial()  # the data are there, before any solve
     run_predict_gait(args.out, args.model, args.fitted_table, args.speed,
-                     tuple(args.duration) if args.duration else None, args.intervals)
+                     tuple(args.duration) if args.duration else None, args.intervals,
+                     starts=starts)
     return 0

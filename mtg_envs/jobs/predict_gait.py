@@ -8,6 +8,12 @@ full cycle's coordinates, rad and m, and each foot's GRF, N, OpenSim axes; reada
 OpenSim's Storage), and ``prediction.png`` (predicted against measured joint angles and
 vertical GRF over the cycle, as the thesis' Figures 21-22). A failed solve is written
 with ``success: false`` and said so, never reported as a prediction.
+
+``starts`` (a multi-start; the problem is not convex): ``"tracking"`` starts from the
+contact tracking of the half cycle, ``"td"`` (MTG models) from the TD prediction, its
+activations derived from its torques. Of the starts that converge, the one with the lowest
+cost is the prediction (the objective decides, not the distance to the measured gait);
+``results.json["starts"]`` lists each start's cost and figures.
 """
 
 from __future__ import annotations
@@ -22,13 +28,30 @@ from ..assets_path import asset_path
 from ..data import subject01_trial
 
 MODELS = ("TD", "MTG", "MTG-fitted")
+STARTS = ("tracking", "td")
+
+
+def check_starts(model, starts) -> tuple:
+    """The starts of a multi-start, checked (``ValueError`` naming the bad one)."""
+    starts = tuple(dict.fromkeys(starts))  # in order, once each
+    for s in starts:
+        if s not in STARTS:
+            raise ValueError(f"unknown start {s!r}: one of {', '.join(STARTS)}")
+    if not starts:
+        raise ValueError("no start given: one or more of " + ", ".join(STARTS))
+    if model == "TD" and "td" in starts:
+        raise ValueError("the start 'td' (from the TD prediction) is for the MTG models; "
+                         "TD starts from the tracking")
+    return starts
 
 
 def run_predict_gait(out_dir, model="TD", fitted_table=None, speed=None,
-                     duration_bounds=None, mesh_intervals=None, plot=True):
+                     duration_bounds=None, mesh_intervals=None, plot=True,
+                     starts=("tracking",)):
     from ..ocp import predictive
 
     kind = "TD" if model == "TD" else "MTG"
+    starts = check_starts(model, starts)
     mj = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml" if kind == "TD" else
                                                  "hat2d_mtg.xml"))
     bounds = duration_bounds or predictive.DURATION_BOUNDS
@@ -36,12 +59,44 @@ def run_predict_gait(out_dir, model="TD", fitted_table=None, speed=None,
     predictive.check_request(mj, kind, 1.0 if speed is None else speed, bounds, intervals,
                              "trapezoidal")
     os.makedirs(out_dir, exist_ok=True)
-    print(f"predict-gait: {model}, half cycle of {intervals} intervals, duration "
-          f"{bounds[0]:g}-{bounds[1]:g} s (guess: the contact tracking) ...", flush=True)
-    res = predictive.predict(subject01_trial(), mj, kind,
-                             mtg_params=fitted_table if model == "MTG-fitted" else "hat2d",
-                             speed=speed, duration_bounds=bounds, mesh_intervals=intervals)
-    summary = {**res.summary(), "model": model}
+    trial = subject01_trial()
+    table = fitted_table if model == "MTG-fitted" else "hat2d"
+    tried = []
+    for start in starts:
+        print(f"predict-gait: {model}, half cycle of {intervals} intervals, duration "
+              f"{bounds[0]:g}-{bounds[1]:g} s (guess: "
+              + ("the contact tracking" if start == "tracking" else "the TD prediction")
+              + ") ...", flush=True)
+        guess = None
+        if start == "td":
+            td = predictive.predict(trial, mujoco.MjModel.from_xml_path(asset_path(
+                "hat2d.xml")), "TD", speed=speed, duration_bounds=bounds,
+                mesh_intervals=intervals)
+            if not td.success:
+                print(f"  the TD prediction failed ({td.status}): start 'td' skipped")
+                tried.append((start, None))
+                continue
+            guess = td
+        res = predictive.predict(trial, mj, kind, mtg_params=table, speed=speed,
+                                 duration_bounds=bounds, mesh_intervals=intervals,
+                                 guess=guess)
+        tried.append((start, res))
+        if len(starts) > 1:
+            print(f"  start {start!r}: " + (f"cost {res.extra['cost']:.5g}, "
+                  f"{res.mean_q_rmse_deg:.1f} deg, {res.iterations} it" if res.success
+                  else f"FAILED ({res.status})"), flush=True)
+    done = [(s, r) for s, r in tried if r is not None]
+    if not done:
+        raise RuntimeError("no start gave a solve: nothing to report")
+    ok = [(s, r) for s, r in done if r.success]
+    chosen, res = min(ok or done, key=lambda sr: sr[1].extra["cost"])
+    summary = {**res.summary(), "model": model, "start": chosen,
+               "starts": [{"start": s, "success": bool(r and r.success),
+                           "cost": None if r is None else float(r.extra["cost"]),
+                           "mean_q_rmse_deg": None if r is None else r.mean_q_rmse_deg,
+                           "iterations": None if r is None else r.iterations,
+                           "solve_s": None if r is None else r.solve_s}
+                          for s, r in tried]}
     with open(os.path.join(out_dir, "results.json"), "w") as f:
         json.dump(summary, f, indent=1)
     write_sto(os.path.join(out_dir, "prediction.sto"), res, mj)

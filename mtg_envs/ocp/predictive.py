@@ -103,6 +103,7 @@ class PredictionResult:
         """The figures of ``results.json`` (no arrays)."""
         return {"model": self.model, "success": self.success, "status": self.status,
                 "mean_q_rmse_deg": self.mean_q_rmse_deg, "q_rmse_deg": self.q_rmse_deg,
+                "cost": float(self.extra["cost"]) if "cost" in self.extra else None,
                 "pelvis_tilt_rmse_deg": self.pelvis_tilt_rmse_deg,
                 "solve_s": self.solve_s, "setup_s": self.setup_s,
                 "iterations": self.iterations, "speed_m_s": self.speed,
@@ -141,8 +142,9 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
     ``speed`` (m/s): the average speed over the floor; default the trial's own (its belt
     speed plus its pelvis' mean speed). ``trial`` gives the guess (the contact tracking
     of its first right half cycle) and the measured cycle; not the cost. ``guess``: a
-    previous :class:`PredictionResult` of the same model (e.g. on another mesh) to start
-    from instead of the contact tracking (the problem is not convex: where two guesses
+    previous :class:`PredictionResult` of the same model (e.g. on another mesh), or for
+    MTG of a TD one (its activations derived from its torques), to start from instead of
+    the contact tracking (the problem is not convex: where two guesses
     end in different gaits, the lower ``extra["cost"]`` is the better optimum).
     """
     check_request(model, kind, 1.0 if speed is None else speed, duration_bounds,
@@ -170,8 +172,9 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
             raise RuntimeError(f"the contact tracking that gives the guess failed "
                                f"({tracking.status}): no prediction attempted")
         start, tracking_deg = tracking.solution, tracking.mean_q_rmse_deg
-    elif not isinstance(guess, PredictionResult) or guess.model != kind:
-        raise ValueError(f"guess must be a PredictionResult of a {kind} prediction, got "
+    elif not isinstance(guess, PredictionResult) or guess.model not in (kind, "TD"):
+        raise ValueError(f"guess must be a PredictionResult of a {kind} prediction"
+                         + (" or of a TD one" if kind == "MTG" else "") + ", got "
                          f"{getattr(guess, 'model', type(guess).__name__)!r}")
     else:
         start, tracking_deg = guess.extra["solution"], guess.extra["guess_tracking_deg"]
@@ -180,6 +183,8 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
 
     data = TrackingData(half.in_belt_frame(v_belt), model, mtg_params)
     opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
+    if guess is not None and guess.model != kind:  # an MTG prediction from a TD one
+        start = _mtg_start_from_td(start, data, opts, model.nv)
     problem = build(data, model, kind, None, opts, mesh_intervals, grf="contact")
     nq, nj = model.nv, len(data.joint_dofs)
     nx, nu = problem.f.size1_in(0), problem.f.size1_in(1)
@@ -269,6 +274,19 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
         q_measured=q_ref, grf_measured=grf_ref, coordinate_names=tuple(names), feet=feet,
         extra={"guess_tracking_deg": tracking_deg, "half_cycle_s": sol.T,
                "cost": sol.cost, "solution": sol, "body_weight": bw})
+
+
+def _mtg_start_from_td(td, data, options, nq):
+    """An MTG guess from a TD solution: its states and controls, and the activations that
+    give its torques on its states (as the MTG tracking's warm start from the TD optimum);
+    activation rates zero."""
+    from types import SimpleNamespace
+
+    from .tracking import _activation_guess
+
+    acts = _activation_guess(data, options, td.x[:, :nq], td.x[:, nq:2 * nq], td.u[:, nq:])
+    u = np.hstack([td.u, np.zeros((len(td.t), acts.shape[1]))])
+    return SimpleNamespace(t=td.t, T=td.T, x=np.hstack([td.x, acts]), u=u)
 
 
 def _vgrf_peaks(phase, fz, body_weight):

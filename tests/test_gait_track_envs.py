@@ -107,6 +107,39 @@ def test_mtg_env_drives_activation_dynamics():
     np.testing.assert_array_equal(act, env.activation)
 
 
+def test_reference_initial_activation_gives_the_reference_torques():
+    """initial_activation="reference": a reset starts with the activations whose pulling
+    MTGs give the trial's torques on the reference state (where within their capacity)."""
+    from mtg_envs.mtg import HAT2D, MTGOptions, joint_torques
+
+    env = make(MTG, initial_activation="reference", reset_noise_scale=0.0)
+    P, m, checked = HAT2D.arrays(), env.model, 0
+    qpos = [m.joint(j).qposadr[0] for j in HAT2D.joint_names]
+    dofs = [m.joint(j).dofadr[0] for j in HAT2D.joint_names]
+    for phase in (0.0, 0.3, 0.6):
+        obs, _ = env.reset(seed=0, options={"phase": phase})
+        s = env.observation_structure
+        start = s["qpos"] + s["pelvis_tx_error"] + s["qvel"]
+        a = env.activation.copy()
+        np.testing.assert_array_equal(obs[start:start + 14], a)
+        assert np.all((a >= 0) & (a <= 1)) and a.any()
+        f = env.ref.frame(env._step_index)
+        tau_mtg = joint_torques(env.ref.q[f, qpos], env.ref.qdot[f, dofs], a, P,
+                                MTGOptions())[1]
+        for j in range(len(HAT2D.joint_names)):
+            k = 2 * j + int(np.argmax(a[2 * j:2 * j + 2]))
+            assert a[k ^ 1] == 0.0                     # one MTG per joint pulls
+            if 0.0 < a[k] < 1.0:
+                assert tau_mtg[k] == pytest.approx(env.ref.tau[f, dofs[j]], rel=1e-9)
+                checked += 1
+    assert checked >= 6
+    zero = make(MTG)  # the default: the MTGs off
+    zero.reset(seed=0)
+    np.testing.assert_array_equal(zero.activation, 0.0)
+    with pytest.raises(ValueError, match="initial_activation must be one of"):
+        make(MTG, initial_activation="measured")
+
+
 def test_termination_when_the_pelvis_falls():
     env = make()
     env.reset(seed=0)

@@ -16,8 +16,9 @@ def _single(env_id, **kwargs):
 
 @pytest.mark.parametrize("env_id, kwargs, scale", [
     ("mtg_envs/GaitTrackMTG-v1", {}, 1.0),
+    ("mtg_envs/GaitTrackMTG-v1", {"initial_activation": "reference"}, 1.0),
     ("mtg_envs/GaitTrackTorque-v1", {"assist": True}, 0.3),
-], ids=["mtg", "torque-assist"])
+], ids=["mtg", "mtg-reference-activation", "torque-assist"])
 def test_same_episodes_as_single_envs(env_id, kwargs, scale):
     n, horizon = 3, 40
     venv = gym.make_vec(env_id, num_envs=n, max_episode_steps=horizon, **kwargs)

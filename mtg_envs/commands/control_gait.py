@@ -17,6 +17,10 @@ def add_arguments(p, parser_class) -> None:
     p.add_argument("--seed", type=int, default=1000,
                    help="first episode seed (default 1000; the controller's weights were "
                         "chosen on seeds 200-219)")
+    p.add_argument("--initial-activation", default="zero", metavar="{zero,reference}",
+                   help="MTG models: the env's initial_activation (default zero: the MTGs "
+                        "off at each reset; reference: the activations of the trial's "
+                        "torques)")
     p.add_argument("--out", default="out/control_gait", help="output folder")
 
 
@@ -30,6 +34,13 @@ def run(args) -> int:
         raise UserError(f"--episodes must be at least 1, got {args.episodes}")
     if args.seed < 0:
         raise UserError(f"--seed must be >= 0, got {args.seed}")
+    from ..envs.gait_track import INITIAL_ACTIVATIONS
+
+    if args.initial_activation not in INITIAL_ACTIVATIONS:
+        raise UserError(f"unknown --initial-activation {args.initial_activation!r}; known: "
+                        f"{', '.join(INITIAL_ACTIVATIONS)}")
+    if args.model == "TD" and args.initial_activation != "zero":
+        raise UserError("--initial-activation is for the MTG models (TD has no activations)")
     from ..data import subject01_trial, subject02_running_trial
 
     # the data are there, before any solve
@@ -38,7 +49,7 @@ def run(args) -> int:
 
     try:
         run_control_gait(args.out, args.model, args.fitted_table, args.episodes, args.seed,
-                         motion=args.motion)
+                         motion=args.motion, initial_activation=args.initial_activation)
     except NominalCycleError as e:  # the model cannot follow the cycle: say so in one line
         raise UserError(f"{e} (the MTG table may lack the capacity for this motion: "
                         "docs/your-own-data.md)") from None

@@ -251,8 +251,16 @@ class _GaitTrackEnv(MTGMujocoEnv):
                                                                self._phase_option)
         self.set_state(qpos, qvel)
         self._reset_activation()
+        a0 = self.initial_activation_at(self._step_index)
+        if a0 is not None:
+            self.actuation.reset(activation=a0)
         self._reset_stats()
         return self._get_obs()
+
+    def initial_activation_at(self, step: int):
+        """The MTG activations a reset at ``step`` starts with, or None for zeros (TD, or
+        ``initial_activation="zero"``)."""
+        return None
 
     def _get_reset_info(self):
         return {"phase": self.ref.phase(self._step_index)}
@@ -381,7 +389,9 @@ class GaitTrackTorqueEnv(_GaitTrackEnv, utils.EzPickle):
 
 
 _MTG_KWARGS = ("activation_dynamics", "passive", "damping", "smooth_fv", "mtg_params",
-               "mtg_backend", "mtg_implicit")
+               "mtg_backend", "mtg_implicit", "initial_activation")
+#: ``initial_activation=`` of the MTG gait envs: what a reset's activations are.
+INITIAL_ACTIVATIONS = ("zero", "reference")
 
 
 class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
@@ -392,7 +402,11 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
     (an MTGSet, a bundled table's name or a table file's path; default
     :data:`~mtg_envs.mtg.HAT2D`, thesis Table 3), ``mtg_backend`` (``"auto"``,
     ``"native"``, ``"numpy"``), ``mtg_implicit`` (default True: the MTGs' velocity
-    dependence integrated implicitly, :mod:`mtg_envs.actuation`).
+    dependence integrated implicitly, :mod:`mtg_envs.actuation`), ``initial_activation``
+    (``"zero"``, the default: every reset starts with the MTGs off; ``"reference"``: with
+    the activations that give the reference's torques on the reference state at the reset's
+    frame, :func:`mtg_envs.mtg.activations_for`, the pulling MTG of each joint only,
+    passive elements and damping left out; needs the trial's torques).
     """
 
     model_kind = "MTG"
@@ -403,7 +417,8 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
                  pelvis_height_range=(0.75, 1.25), max_tilt_error=0.6, max_pose_error=0.6,
                  max_tx_error=0.5, reset_noise_scale=0.01, activation_dynamics=True,
                  passive=False, damping=False, smooth_fv=False, mtg_params: MTGSet = HAT2D,
-                 mtg_backend="auto", mtg_implicit=True, **kwargs):
+                 mtg_backend="auto", mtg_implicit=True, initial_activation="zero",
+                 **kwargs):
         settings = _settings(locals())
         utils.EzPickle.__init__(self, **settings, **kwargs)
         for k in _MTG_KWARGS:
@@ -417,6 +432,32 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
                                **settings, **kwargs)
         self._damping = flag("damping", damping)
         self._set_action_space()
+        self._initial_activation = self._reference_activations(initial_activation, smooth_fv)
+
+    def _reference_activations(self, kind, smooth_fv):
+        """Per reference frame, the activations of ``initial_activation="reference"``."""
+        if kind not in INITIAL_ACTIVATIONS:
+            raise ValueError(f"initial_activation must be one of {INITIAL_ACTIVATIONS}, got "
+                             f"{kind!r}")
+        if kind == "zero":
+            return None
+        if self.ref.tau is None:
+            raise ValueError('initial_activation="reference" needs the trial\'s joint '
+                             "torques (its inverse dynamics), and this reference has none")
+        from ..mtg import activations_for
+
+        m, P = self.model, self._mtgs.arrays()
+        qpos = [m.joint(j).qposadr[0] for j in self._mtgs.joint_names]
+        dofs = [m.joint(j).dofadr[0] for j in self._mtgs.joint_names]
+        opts = MTGOptions(smooth_fv=smooth_fv)
+        return np.array([activations_for(self.ref.q[f, qpos], self.ref.qdot[f, dofs],
+                                         self.ref.tau[f, dofs], P, opts)
+                         for f in range(self.ref.n)])
+
+    def initial_activation_at(self, step: int):
+        if self._initial_activation is None:
+            return None
+        return self._initial_activation[self.ref.index(step)[0]].copy()
 
     def _set_action_space(self):
         n_mtg = 2 * len(self._mtgs.joints)

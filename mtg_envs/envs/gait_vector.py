@@ -81,6 +81,9 @@ class GaitVectorEnv(BatchedVectorEnv):
             step, qpos, qvel = task.initial_state(rng, phase)
             self._steps[i] = step
             self._qpos[i], self._qvel[i] = qpos, qvel
+            a0 = self.template.initial_activation_at(step)
+            if a0 is not None and self._dynamics:
+                self._act[i, self._act_adr] = a0
         self._elapsed[ids] = 0
         self._n[ids] = 0
         self._sq_q[ids] = 0.0

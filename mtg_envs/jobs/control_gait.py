@@ -31,7 +31,7 @@ MOTIONS = {"walking": ("mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1"
 DRIFT_DEG = 5.0
 
 
-def _env(model, fitted_table, motion="walking"):
+def _env(model, fitted_table, motion="walking", initial_activation="zero"):
     import gymnasium as gym
 
     import mtg_envs  # noqa: F401
@@ -40,7 +40,7 @@ def _env(model, fitted_table, motion="walking"):
     if model == "TD":
         return gym.make(torque_id)
     table = fitted_table if model == "MTG-fitted" else "hat2d"
-    return gym.make(mtg_id, mtg_params=table)
+    return gym.make(mtg_id, mtg_params=table, initial_activation=initial_activation)
 
 
 def open_loop_drift(env, ctrl, seeds, steps=500):
@@ -63,12 +63,12 @@ def open_loop_drift(env, ctrl, seeds, steps=500):
 
 
 def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1000,
-                     plot=True, motion="walking"):
+                     plot=True, motion="walking", initial_activation="zero"):
     from ..control import CycleLQR
     from ..rl.evaluation import run_episodes, summarise
 
     os.makedirs(out_dir, exist_ok=True)
-    env = _env(model, fitted_table, motion)
+    env = _env(model, fitted_table, motion, initial_activation)
     env.reset(seed=seed)
     print(f"control-gait: {model}, {motion}: periodic contact-tracking OCP of the env's cycle, then "
           f"TVLQR ...", flush=True)
@@ -91,6 +91,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
                         list(r["tracking_rmse_deg"].values())))} for r in records]
     full_rmse = [e["mean_joint_rmse_deg"] for e in per_episode if e["full"]]
     out = {"model": model, "motion": motion, "env": env.spec.id, "fitted_table": fitted_table,
+           "initial_activation": initial_activation if model != "TD" else None,
            "controller": "periodic TVLQR around the periodic contact-tracking optimum",
            "ocp_mean_q_rmse_deg": res.mean_q_rmse_deg, "ocp_success": res.success,
            "ocp_iterations": res.solution.iterations, "ocp_solve_s": res.solution.solve_s,

@@ -144,6 +144,7 @@ def test_multi_start_keeps_the_lowest_cost_and_lists_every_start(tmp_path):
     assert written == json.loads(json.dumps(summary))
     starts = {s["start"]: s for s in written["starts"]}
     assert list(starts) == ["tracking", "td"]
+    assert starts["tracking"]["guess_s"] is None and starts["td"]["guess_s"] > 0
     ok = [s for s in starts.values() if s["success"]]
     assert ok, starts
     best = min(ok, key=lambda s: s["cost"])

@@ -67,25 +67,25 @@ def run_predict_gait(out_dir, model="TD", fitted_table=None, speed=None,
               f"{bounds[0]:g}-{bounds[1]:g} s (guess: "
               + ("the contact tracking" if start == "tracking" else "the TD prediction")
               + ") ...", flush=True)
-        guess = None
+        guess, guess_s = None, None
         if start == "td":
             td = predictive.predict(trial, mujoco.MjModel.from_xml_path(asset_path(
                 "hat2d.xml")), "TD", speed=speed, duration_bounds=bounds,
                 mesh_intervals=intervals)
             if not td.success:
                 print(f"  the TD prediction failed ({td.status}): start 'td' skipped")
-                tried.append((start, None))
+                tried.append((start, None, None))
                 continue
-            guess = td
+            guess, guess_s = td, td.setup_s + td.solve_s
         res = predictive.predict(trial, mj, kind, mtg_params=table, speed=speed,
                                  duration_bounds=bounds, mesh_intervals=intervals,
                                  guess=guess)
-        tried.append((start, res))
+        tried.append((start, res, guess_s))
         if len(starts) > 1:
             print(f"  start {start!r}: " + (f"cost {res.extra['cost']:.5g}, "
                   f"{res.mean_q_rmse_deg:.1f} deg, {res.iterations} it" if res.success
                   else f"FAILED ({res.status})"), flush=True)
-    done = [(s, r) for s, r in tried if r is not None]
+    done = [(s, r) for s, r, _ in tried if r is not None]
     if not done:
         raise RuntimeError("no start gave a solve: nothing to report")
     ok = [(s, r) for s, r in done if r.success]
@@ -95,8 +95,9 @@ def run_predict_gait(out_dir, model="TD", fitted_table=None, speed=None,
                            "cost": None if r is None else float(r.extra["cost"]),
                            "mean_q_rmse_deg": None if r is None else r.mean_q_rmse_deg,
                            "iterations": None if r is None else r.iterations,
-                           "solve_s": None if r is None else r.solve_s}
-                          for s, r in tried]}
+                           "solve_s": None if r is None else r.solve_s,
+                           "guess_s": g}  # the TD prediction's setup and solve, s
+                          for s, r, g in tried]}
     with open(os.path.join(out_dir, "results.json"), "w") as f:
         json.dump(summary, f, indent=1)
     write_sto(os.path.join(out_dir, "prediction.sto"), res, mj)

@@ -138,6 +138,8 @@ def test_reference_initial_activation_gives_the_reference_torques():
     np.testing.assert_array_equal(zero.activation, 0.0)
     with pytest.raises(ValueError, match="initial_activation must be one of"):
         make(MTG, initial_activation="measured")
+    with pytest.raises(ValueError, match="needs activation_dynamics=True"):
+        make(MTG, initial_activation="reference", activation_dynamics=False)
 
 
 def test_termination_when_the_pelvis_falls():

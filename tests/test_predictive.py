@@ -113,7 +113,12 @@ def _check_mtg_start_from(td_result):
     opts = MTGOptions(smooth_fv=True)
     td = td_result.extra["solution"]
     nq, n_td = mtg_model.nv, td.u.shape[1]
-    start = predictive._mtg_start_from_td(td, data, opts, nq)
+    from types import SimpleNamespace
+
+    from mtg_envs.ocp.tracking import mtg_guess_from_td
+
+    x, u = mtg_guess_from_td(td, data, opts, nq, td.u.shape[1] + 14)
+    start = SimpleNamespace(t=td.t, T=td.T, x=x, u=u)
     assert start.x.shape == (len(td.t), 2 * nq + 14) and start.T == td.T
     np.testing.assert_array_equal(start.x[:, :2 * nq], td.x)
     np.testing.assert_array_equal(start.u[:, :n_td], td.u)

@@ -258,6 +258,7 @@ class MTGMujocoEnv(MujocoEnv):
     def _after_substep(self, tau_mtg) -> None:
         """Hook run after each physics step (e.g. to integrate running costs)."""
 
-    def _reset_activation(self):
+    def _reset_activation(self, activation=None):
+        """MTG activations to ``activation`` (None: zeros) and excitations to zero."""
         if self.actuation is not None:
-            self.actuation.reset()
+            self.actuation.reset(activation)

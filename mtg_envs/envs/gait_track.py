@@ -250,10 +250,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
         self._step_index, qpos, qvel = self.task.initial_state(self.np_random,
                                                                self._phase_option)
         self.set_state(qpos, qvel)
-        self._reset_activation()
-        a0 = self.initial_activation_at(self._step_index)
-        if a0 is not None:
-            self.actuation.reset(activation=a0)
+        self._reset_activation(self.initial_activation_at(self._step_index))
         self._reset_stats()
         return self._get_obs()
 
@@ -432,15 +429,19 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
                                **settings, **kwargs)
         self._damping = flag("damping", damping)
         self._set_action_space()
-        self._initial_activation = self._reference_activations(initial_activation, smooth_fv)
+        self._initial_activation = self._reference_activations(
+            initial_activation, smooth_fv, activation_dynamics)
 
-    def _reference_activations(self, kind, smooth_fv):
+    def _reference_activations(self, kind, smooth_fv, activation_dynamics):
         """Per reference frame, the activations of ``initial_activation="reference"``."""
         if kind not in INITIAL_ACTIVATIONS:
             raise ValueError(f"initial_activation must be one of {INITIAL_ACTIVATIONS}, got "
                              f"{kind!r}")
         if kind == "zero":
             return None
+        if not activation_dynamics:
+            raise ValueError('initial_activation="reference" needs activation_dynamics=True: '
+                             "without them the actions are the activations, no state to start")
         if self.ref.tau is None:
             raise ValueError('initial_activation="reference" needs the trial\'s joint '
                              "torques (its inverse dynamics), and this reference has none")

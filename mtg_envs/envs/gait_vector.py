@@ -81,8 +81,8 @@ class GaitVectorEnv(BatchedVectorEnv):
             step, qpos, qvel = task.initial_state(rng, phase)
             self._steps[i] = step
             self._qpos[i], self._qvel[i] = qpos, qvel
-            a0 = self.template.initial_activation_at(step)
-            if a0 is not None and self._dynamics:
+            a0 = self.template.initial_activation_at(step)  # None: the batch reset's zeros
+            if a0 is not None:
                 self._act[i, self._act_adr] = a0
         self._elapsed[ids] = 0
         self._n[ids] = 0

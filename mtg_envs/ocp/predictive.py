@@ -27,6 +27,7 @@ cycle (in the belt's frame: :mod:`mtg_envs.dynamics.belt`). Units: rad, m, s, N,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import casadi as ca
 import mujoco
@@ -37,7 +38,8 @@ from ..dynamics.belt import belt_speed
 from ..dynamics.trial_id import dof_order, in_model_coordinates
 from ..mtg import HAT2D, MTGOptions, load_table
 from . import checks
-from .tracking import TABLE_JOINTS, TrackingData, body_weight, build, track
+from .tracking import (TABLE_JOINTS, TrackingData, body_weight, build, mtg_guess_from_td,
+                       track)
 from .transcription import SCHEMES, solve
 
 TAU_REF = 100.0   # N m: a joint torque of this size costs 1
@@ -183,9 +185,10 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
 
     data = TrackingData(half.in_belt_frame(v_belt), model, mtg_params)
     opts = MTGOptions(passive=passive_and_damping, damping=passive_and_damping, smooth_fv=True)
-    if guess is not None and guess.model != kind:  # an MTG prediction from a TD one
-        start = _mtg_start_from_td(start, data, opts, model.nv)
     problem = build(data, model, kind, None, opts, mesh_intervals, grf="contact")
+    if guess is not None and guess.model != kind:  # an MTG prediction from a TD one
+        x_td, u_td = mtg_guess_from_td(start, data, opts, model.nv, problem.f.size1_in(1))
+        start = SimpleNamespace(t=start.t, T=start.T, x=x_td, u=u_td)
     nq, nj = model.nv, len(data.joint_dofs)
     nx, nu = problem.f.size1_in(0), problem.f.size1_in(1)
     x, u, p = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("p", problem.f.size1_in(2))
@@ -274,19 +277,6 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
         q_measured=q_ref, grf_measured=grf_ref, coordinate_names=tuple(names), feet=feet,
         extra={"guess_tracking_deg": tracking_deg, "half_cycle_s": sol.T,
                "cost": sol.cost, "solution": sol, "body_weight": bw})
-
-
-def _mtg_start_from_td(td, data, options, nq):
-    """An MTG guess from a TD solution: its states and controls, and the activations that
-    give its torques on its states (as the MTG tracking's warm start from the TD optimum);
-    activation rates zero."""
-    from types import SimpleNamespace
-
-    from .tracking import _activation_guess
-
-    acts = _activation_guess(data, options, td.x[:, :nq], td.x[:, nq:2 * nq], td.u[:, nq:])
-    u = np.hstack([td.u, np.zeros((len(td.t), acts.shape[1]))])
-    return SimpleNamespace(t=td.t, T=td.T, x=np.hstack([td.x, acts]), u=u)
 
 
 def _vgrf_peaks(phase, fz, body_weight):

@@ -404,17 +404,24 @@ def _warm_start_from_td(problem, data, model, cycle, options, scheme, mesh_inter
                warm_start=False, grf=grf, grf_weight=grf_weight).solution
     if not td.success:
         return  # keep the data guess
-    nq = model.nv
+    x, u = mtg_guess_from_td(td, data, options, model.nv, problem.u_bounds[0].size)
     s_pts = td.t / data.T
-    acts = _activation_guess(data, options, td.x[:, :nq], td.x[:, nq:2 * nq],
-                             td.u[:, nq:])  # TD controls: qddot, tau
 
     def at(arr, s):
         return np.array([np.interp(s, s_pts, arr[:, i]) for i in range(arr.shape[1])])
 
-    problem.x_guess = lambda s: np.concatenate([at(td.x, s), at(acts, s)])
-    n_rest = problem.u_bounds[0].size - td.u.shape[1]  # activation rates, reserves
-    problem.u_guess = lambda s: np.concatenate([at(td.u, s), np.zeros(n_rest)])
+    problem.x_guess = lambda s: at(x, s)
+    problem.u_guess = lambda s: at(u, s)
+
+
+def mtg_guess_from_td(td, data, options, nq: int, n_u: int):
+    """States and controls ``(x, u)`` of an MTG problem at a TD solution's points: its
+    states and the activations that give its torques on them (:func:`_activation_guess`;
+    TD controls are qddot, tau), its controls, and zeros for the rest of the ``n_u``
+    controls (activation rates, reserves)."""
+    acts = _activation_guess(data, options, td.x[:, :nq], td.x[:, nq:2 * nq], td.u[:, nq:])
+    u = np.hstack([td.u, np.zeros((len(td.t), n_u - td.u.shape[1]))])
+    return np.hstack([td.x, acts]), u
 
 
 def _make_periodic(problem, tx: int, advance: float) -> None:

@@ -411,5 +411,18 @@ def test_excitation_bounds_keep_the_activation_rates_reachable(short_window):
         u_fall = a + HAT2D.tau_deact * adot  # the excitation a decay needs
         ok = (u_rise <= 1 + 1e-6) & (u_fall >= -1e-6)
         assert ok.all() == reachable
+    # a margin m narrows the excitations to [m, 1 - m]; the plain bounds' optimum leaves it
+    margined = track(short_window, model, "MTG", cost="B", scheme="trapezoidal", max_iter=3000,
+                     excitation_bounds=True, excitation_margin=0.1)
+    assert margined.success
+    for res, within in ((bounded, False), (margined, True)):
+        a, adot = rates(res)
+        inside = ((a + HAT2D.tau_act * adot <= 0.9 + 1e-6)
+                  & (a + HAT2D.tau_deact * adot >= 0.1 - 1e-6))
+        assert inside.all() == within
     with pytest.raises(ValueError, match="MTG tracking only"):
         track(short_window, model, "TD", excitation_bounds=True)
+    with pytest.raises(ValueError, match="needs excitation_bounds"):
+        track(short_window, model, "MTG", excitation_margin=0.1)
+    with pytest.raises(ValueError, match="excitation_margin"):
+        track(short_window, model, "MTG", excitation_bounds=True, excitation_margin=0.5)

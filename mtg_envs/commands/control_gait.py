@@ -21,6 +21,9 @@ def add_arguments(p, parser_class) -> None:
                    help="MTG models: the env's initial_activation (default zero: the MTGs "
                         "off at each reset; reference: the activations of the trial's "
                         "torques)")
+    p.add_argument("--excitation-margin", type=float, default=0.0, metavar="M",
+                   help="MTG models: the nominal's excitations in [M, 1 - M], the headroom "
+                        "the feedback has (default 0)")
     p.add_argument("--out", default="out/control_gait", help="output folder")
 
 
@@ -41,6 +44,10 @@ def run(args) -> int:
                         f"{', '.join(INITIAL_ACTIVATIONS)}")
     if args.model == "TD" and args.initial_activation != "zero":
         raise UserError("--initial-activation is for the MTG models (TD has no activations)")
+    if not 0.0 <= args.excitation_margin < 0.5:
+        raise UserError(f"--excitation-margin must be in [0, 0.5), got {args.excitation_margin}")
+    if args.model == "TD" and args.excitation_margin:
+        raise UserError("--excitation-margin is for the MTG models (TD has no excitations)")
     from ..data import subject01_trial, subject02_running_trial
 
     # the data are there, before any solve
@@ -49,7 +56,8 @@ def run(args) -> int:
 
     try:
         run_control_gait(args.out, args.model, args.fitted_table, args.episodes, args.seed,
-                         motion=args.motion, initial_activation=args.initial_activation)
+                         motion=args.motion, initial_activation=args.initial_activation,
+                         excitation_margin=args.excitation_margin)
     except NominalCycleError as e:  # the model cannot follow the cycle: say so in one line
         raise UserError(f"{e} (the MTG table may lack the capacity for this motion: "
                         "docs/your-own-data.md)") from None

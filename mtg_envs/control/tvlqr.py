@@ -144,18 +144,23 @@ class CycleLQR:
         return np.concatenate([pos, vel, np.full(base.n_mtg, tol["activation"])])
 
     @classmethod
-    def from_ocp(cls, env, result=None, **kwargs):
+    def from_ocp(cls, env, result=None, excitation_margin: float = 0.0, **kwargs):
         """The controller around the env's tracking OCP solution (solved if not given:
         :func:`~mtg_envs.rl.feedforward.tracking_ocp`, periodic, so that the nominal
         repeats without a jump, and for MTGs with activation dynamics with the
-        activation rates those dynamics can follow)."""
+        activation rates those dynamics can follow, their excitations in
+        ``[excitation_margin, 1 - excitation_margin]``: the headroom the feedback has
+        around a nominal that would otherwise sit at the MTGs' full excitation)."""
         from ..rl.feedforward import ocp_nominal, tracking_ocp
 
         t0 = time.perf_counter()
         if result is None:
             act = env.unwrapped.actuation
-            result = tracking_ocp(env, periodic=True, excitation_bounds=bool(
-                act is not None and act.activation_dynamics))
+            dynamics = bool(act is not None and act.activation_dynamics)
+            if excitation_margin and not dynamics:
+                raise ValueError("excitation_margin needs an MTG env with activation dynamics")
+            result = tracking_ocp(env, periodic=True, excitation_bounds=dynamics,
+                                  excitation_margin=excitation_margin)
         if not result.success:
             raise NominalCycleError(
                 f"the periodic contact-tracking OCP of {env.spec.id if env.spec else 'the env'}"

@@ -230,7 +230,7 @@ def _split_p(p, nb, nq):
 def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
           options: MTGOptions = MTGOptions(smooth_fv=True), mesh_intervals=None,
           reserve_weight=None, grf="prescribed", grf_weight=GRF_WEIGHT,
-          excitation_bounds=False) -> Problem:
+          excitation_bounds=False, excitation_margin=0.0) -> Problem:
     """The tracking Problem (``kind`` "TD" or "MTG").
 
     ``excitation_bounds`` (MTG only; not in the thesis, whose activation rates are only
@@ -238,6 +238,9 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
     excitations in [0, 1] can reach, ``-a / tau_deact <= adot <= (1 - a) / tau_act``
     (the envs' activation dynamics, :func:`mtg_envs.mtg.activation_rate`), as equality
     constraints with non-negative slack controls; an optimum an env can then follow.
+    ``excitation_margin`` ``m`` (with ``excitation_bounds``) narrows the excitations to
+    ``[m, 1 - m]``: the nominal of a feedback controller then leaves it ``m`` of
+    excitation each way to correct with (:mod:`mtg_envs.control`; not in the thesis).
 
     ``reserve_weight`` (MTG only; not in the thesis, whose MTG problem has no reserve):
     add a reserve torque per joint (|tau_r| <= 500 N m) to the MTG torques, penalised by
@@ -299,13 +302,14 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
         if reserve_weight is not None:
             tau_model = tau_model + reserve
         g = ca.vertcat(g_id, tau - tau_model)  # and tau = tau_MF + tau_ME
-        if excitation_bounds:  # 0 <= a + tau adot <= 1, tau the rise or decay constant
+        if excitation_bounds:  # m <= a + tau adot <= 1 - m, tau the rise or decay constant
             slack = ca.SX.sym("slack", 2 * na)
             u = ca.vertcat(u, slack)
             t_act = ca.DM(np.broadcast_to(data.mtgs.tau_act, (na,)).astype(float))
             t_deact = ca.DM(np.broadcast_to(data.mtgs.tau_deact, (na,)).astype(float))
-            g = ca.vertcat(g, (1 - a) - t_act * adot - slack[:na],
-                           a + t_deact * adot - slack[na:])
+            m = float(excitation_margin)
+            g = ca.vertcat(g, (1 - m - a) - t_act * adot - slack[:na],
+                           (a - m) + t_deact * adot - slack[na:])
         L = w1 * ca.sumsqr(dq) + w2 * ca.sumsqr(dtau) + w3 * ca.sumsqr(adot) + w4 * ca.sumsqr(qdd)
         if reserve_weight is not None:
             L = L + reserve_weight * ca.sumsqr(reserve)
@@ -356,7 +360,7 @@ def build(data: TrackingData, model: mujoco.MjModel, kind="TD", weights=None,
             parts.append(np.zeros(na + (nj if reserve_weight is not None else 0)))
             if excitation_bounds:  # the slacks at adot = 0
                 a_s = data.interp(guess_a, s)
-                parts += [1.0 - a_s, a_s]
+                parts += [1.0 - excitation_margin - a_s, a_s - excitation_margin]
         return np.concatenate(parts)
 
     n_int = mesh_intervals or default_mesh_intervals(data.T)
@@ -438,7 +442,8 @@ def _make_periodic(problem, tx: int, advance: float) -> None:
 def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping=False,
           scheme="trapezoidal", mesh_intervals=None, warm_start=True, reserve_weight=None,
           weights=None, mtg_params=HAT2D, grf="prescribed", grf_weight=GRF_WEIGHT,
-          periodic=False, excitation_bounds=False, **solver_kwargs) -> TrackingResult:
+          periodic=False, excitation_bounds=False, excitation_margin=0.0,
+          **solver_kwargs) -> TrackingResult:
     """Solve one tracking study and compute its RMSE against the experiment.
 
     ``grf``: ``"prescribed"`` (measured GRF as loads, the thesis) or ``"contact"`` (the
@@ -450,7 +455,7 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     ``warm_start`` (MTG only): start from the TD optimum instead of the raw data. The
     TD solve's time is not included in the MTG solution's statistics.
 
-    ``excitation_bounds`` (MTG): see :func:`build`.
+    ``excitation_bounds``, ``excitation_margin`` (MTG): see :func:`build`.
 
     ``periodic``: the final state equals the initial one (pelvis_tx moved on by the
     measured cycle's advance, in the frame the OCP solves in), so the solution can be repeated cycle after cycle: the
@@ -490,8 +495,11 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
     checks.real("grf_weight", grf_weight, low=0)
     if excitation_bounds and kind != "MTG":
         raise ValueError("excitation_bounds applies to MTG tracking only")
+    checks.real("excitation_margin", excitation_margin, low=0, high=0.5, high_open=True)
+    if excitation_margin and not excitation_bounds:
+        raise ValueError("excitation_margin needs excitation_bounds=True")
     problem = build(data, model, kind, weights, opts, mesh_intervals, reserve_weight, grf,
-                    grf_weight, excitation_bounds)
+                    grf_weight, excitation_bounds, excitation_margin)
     if kind == "MTG" and warm_start:
         _warm_start_from_td(problem, data, model, cycle, opts, scheme, mesh_intervals, grf,
                             grf_weight)

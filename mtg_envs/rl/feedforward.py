@@ -24,19 +24,20 @@ from gymnasium import spaces
 
 
 def tracking_ocp(env, kind: str | None = None, periodic: bool = False,
-                 excitation_bounds: bool = False):
+                 excitation_bounds: bool = False, excitation_margin: float = 0.0):
     """The tracking OCP (cost B, trapezoidal) of a gait env's own reference cycle on its
     own model and ground: with the env's smooth contact (``contact="smooth"``) the OCP's
     contact is the same law (``grf="contact"``, the contact-consistent optimum); with
     MuJoCo's contact, the measured GRF prescribed (the thesis' problem). ``kind``
     defaults to the env's; MTG tracking uses the env's MTG table (a fitted one is not
-    Table 3), or Table 3 beside a torque-driven env."""
+    Table 3), or Table 3 beside a torque-driven env. ``excitation_bounds``,
+    ``excitation_margin``: MTG only, :func:`mtg_envs.ocp.tracking.build`."""
     from ..ocp import track
 
     base = env.unwrapped
     kind = kind or ("MTG" if base.n_mtg else "TD")
-    kwargs = ({"mtg_params": ocp_mtg_table(env), "excitation_bounds": excitation_bounds}
-              if kind == "MTG" else {})
+    kwargs = ({"mtg_params": ocp_mtg_table(env), "excitation_bounds": excitation_bounds,
+               "excitation_margin": excitation_margin} if kind == "MTG" else {})
     return track(base.cycle, base.model, kind, cost="B", scheme="trapezoidal",
                  grf=ocp_grf(env), periodic=periodic, **kwargs)
 

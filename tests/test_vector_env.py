@@ -50,6 +50,35 @@ def test_same_episodes_as_single_envs(env_id, kwargs, scale):
     venv.close()
 
 
+@pytest.mark.parametrize("env_id", ["mtg_envs/GaitTrackMTG-v1", "mtg_envs/PendulumMTG-v1"])
+def test_a_diverged_simulation_ends_alone_as_in_the_single_env(env_id):
+    """A NaN state in one simulation (MuJoCo resets it with a warning, so only the
+    warning counters show it): it terminates (reward and its terms 0, its last finite
+    observation, the reason in final_info) and resets; the others step on exactly as
+    without it."""
+    n = 3
+    venvs = [gym.make_vec(env_id, num_envs=n) for _ in range(2)]
+    zero = np.zeros((n,) + venvs[0].single_action_space.shape, dtype=np.float32)
+    for venv in venvs:
+        venv.reset(seed=3)
+        before, *_ = venv.step(zero)
+    venvs[1].unwrapped.batch.bind("qvel")[1, 0] = np.nan
+    clean, broken = (venv.step(zero) for venv in venvs)
+    obs, reward, terminated, truncated, info = broken
+    assert terminated[1] and not truncated[1] and reward[1] == 0.0
+    terms = [k for k in info if k.startswith(("reward_", "cost_"))]
+    assert terms and all(info[k][1] == 0.0 for k in terms)
+    assert info["final_info"][1]["termination"] == "non-finite state"
+    np.testing.assert_array_equal(info["final_obs"][1], before[1])
+    assert np.isfinite(obs).all()  # its first observation after the autoreset
+    for i in (0, 2):
+        assert not terminated[i] and reward[i] == clean[1][i]
+        np.testing.assert_array_equal(obs[i], clean[0][i])
+        assert all(info[k][i] == clean[4][k][i] for k in terms)
+    for venv in venvs:
+        venv.close()
+
+
 def test_bad_use_is_refused():
     with pytest.raises(ValueError, match="plugins only"):
         gym.make_vec("mtg_envs/GaitTrackMTG-v1", num_envs=2, mtg_backend="auto")

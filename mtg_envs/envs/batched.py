@@ -89,12 +89,15 @@ class BatchedVectorEnv(VectorEnv):
 
     def _warnings(self) -> np.ndarray:
         """Per simulation, MuJoCo's count of the warnings that mean a diverged step."""
-        return self.batch.warning[:, _INSTABILITY_WARNINGS, 0].sum(axis=1)
+        # the batch's warning rows are (lastinfo, number), as MjData.warning's fields
+        return self.batch.warning[:, _INSTABILITY_WARNINGS, 1].sum(axis=1)
 
     def _diverged(self, warnings_before) -> np.ndarray:
         """Per simulation, whether the steps since ``warnings_before`` diverged."""
-        return ((self._warnings() != warnings_before) | ~np.isfinite(self._qpos).all(axis=1)
-                | ~np.isfinite(self._qvel).all(axis=1))
+        # a NaN or inf anywhere in a row makes its sum non-finite (so would finite values
+        # near 1e308, far past MuJoCo's own divergence warning at 1e10)
+        return ((self._warnings() != warnings_before)
+                | ~np.isfinite(self._qpos.sum(axis=1) + self._qvel.sum(axis=1)))
 
     def _autoreset(self, done, obs, info, final_infos):
         """Gymnasium's same-step autoreset of the simulations ``done``: their last

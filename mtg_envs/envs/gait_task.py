@@ -88,9 +88,11 @@ class GaitTask:
             return steps % ref.n, steps // ref.n
         return np.minimum(steps, ref.n - 1), np.zeros_like(steps)
 
-    def phase(self, steps: np.ndarray) -> np.ndarray:
+    def phase(self, steps: np.ndarray, frames=None) -> np.ndarray:
+        """Phases in [0, 1) of absolute steps (``frames``: their :meth:`frames`, if known)."""
         ref = self.ref
-        return self.frames(steps)[0] / (ref.n if ref.cyclic else ref.n - 1)
+        f = self.frames(steps)[0] if frames is None else frames[0]
+        return f / (ref.n if ref.cyclic else ref.n - 1)
 
     def ended(self, steps: np.ndarray) -> np.ndarray:
         """A non-cyclic window has been played to its end (never for a cycle)."""

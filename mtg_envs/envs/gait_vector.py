@@ -136,32 +136,37 @@ class GaitVectorEnv(BatchedVectorEnv):
         effort, assist = self._controls(self._checked_actions(actions))
         warn0 = self._warnings()
         self.batch.step(nstep=env.frame_skip)
+        act = self._activation()
         if effort is None:
-            effort = mean_square(self._activation())
+            effort = mean_square(act)
         self._steps += 1
         self._elapsed += 1
         diverged = self._diverged(warn0)
+        any_diverged = diverged.any()  # the common case, none, skips the masks below
         feet = self._xpos[:, self.task.ref.foot_ids]
         frames = task.frames(self._steps)
         with np.errstate(invalid="ignore", over="ignore"):
             reward, terms, dq, codes = task.evaluate(self._qpos, self._qvel, feet, frames,
                                                      effort, assist)
-        ok = ~diverged
+        ok = ~diverged if any_diverged else slice(None)
         self._n[ok] += 1
-        self._sq_q[ok] += dq[ok] * dq[ok]
+        self._sq_q[ok] += (dq * dq)[ok]
         if task.tau_ref is not None:
             tau = env._actuated_joint_torque_of(self._force)
             if getattr(env, "_damping", False):
                 tau = tau + self._passive[:, env._joint_dofs]
             self._sq_tau[ok] += task.torque_error_sq(tau, frames)[ok]
         terminated = (codes != 0) | diverged
-        reward = np.where(diverged, 0.0, reward)
-        obs = self._observe(frames=frames)
-        obs[diverged] = self._obs[diverged]  # the last finite observation
+        obs = task.observe(self._qpos, self._qvel, act, frames)
+        if any_diverged:
+            reward = np.where(diverged, 0.0, reward)
+            obs[diverged] = self._obs[diverged]  # the last finite observation
+            info = {f"reward_{k}": np.where(diverged, 0.0, v) for k, v in terms.items()}
+        else:
+            info = {f"reward_{k}": v for k, v in terms.items()}
         truncated = (~terminated & task.ended(self._steps)) | (self._elapsed
                                                                 >= self.max_episode_steps)
-        info = {f"reward_{k}": np.where(diverged, 0.0, v) for k, v in terms.items()}
-        info["phase"] = task.phase(self._steps)
+        info["phase"] = task.phase(self._steps, frames)
         done = np.flatnonzero(terminated | truncated)
         if len(done):
             self._autoreset(done, obs, info, [

@@ -292,6 +292,10 @@ def test_imitation_tables_are_checked():
         parse_config({**base, "imitation": {"beta": 2}}, "x")
     with pytest.raises(ConfigError, match="policy_iterations must be a non-negative"):
         parse_config({**base, "imitation": {"policy_iterations": -1}}, "x")
+    with pytest.raises(ConfigError, match=r"excitation_margin must be in \[0, 0.5\)"):
+        parse_config({**base, "imitation": {"excitation_margin": 0.5}}, "x")
+    with pytest.raises(ConfigError, match="excitation_margin is the TVLQR expert's"):
+        parse_config({**base, "imitation": {"expert": "ocp", "excitation_margin": 0.1}}, "x")
 
 
 def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, subject01):

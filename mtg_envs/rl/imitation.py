@@ -29,7 +29,9 @@ PPO's first updates on them can undo the imitation (docs: rl).
 
 Keys: ``expert`` ("tvlqr"), ``trajectories`` (0), ``iterations`` (4), ``policy_iterations``
 (0), ``steps`` (env steps per iteration, 20000), ``beta`` (0.5), ``noise`` (0.0), ``epochs`` (20), ``batch_size``
-(256), ``learning_rate`` (1e-3), ``log_std`` (-2.0), ``critic_warmup`` (env steps, 0: none).
+(256), ``learning_rate`` (1e-3), ``log_std`` (-2.0), ``critic_warmup`` (env steps, 0: none),
+``excitation_margin`` (``tvlqr`` on MTG envs with activation dynamics, 0.0: the
+nominal's excitations in ``[m, 1 - m]``, :meth:`~mtg_envs.control.CycleLQR.from_ocp`).
 The imitation's env steps count as training steps (the learning curve's x axis starts
 after them), and its wall time, every expert solve included, as the run's; the
 demonstrations' OCP solves are no env steps and are reported apart (``stats``).
@@ -44,7 +46,7 @@ import numpy as np
 DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "policy_iterations": 0,
             "steps": 20_000,
             "beta": 0.5, "noise": 0.0, "epochs": 20, "batch_size": 256, "learning_rate": 1e-3,
-            "log_std": -2.0, "critic_warmup": 0}
+            "log_std": -2.0, "critic_warmup": 0, "excitation_margin": 0.0}
 #: Experts by name, and the env family each serves.
 EXPERTS = {"tvlqr": "gait", "ocp": "pendulum"}
 
@@ -72,6 +74,12 @@ def check(table: dict, where: str) -> None:
     beta = table.get("beta", DEFAULTS["beta"])
     if not (isinstance(beta, (int, float)) and 0 <= beta <= 1):
         raise ValueError(f"{where}: [imitation] beta must be in [0, 1], got {beta!r}")
+    margin = table.get("excitation_margin", 0.0)
+    if isinstance(margin, bool) or not (isinstance(margin, (int, float)) and 0 <= margin < 0.5):
+        raise ValueError(f"{where}: [imitation] excitation_margin must be in [0, 0.5), got "
+                         f"{margin!r}")
+    if margin and expert != "tvlqr":
+        raise ValueError(f"{where}: [imitation] excitation_margin is the TVLQR expert's")
     noise = table.get("noise", DEFAULTS["noise"])
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{where}: [imitation] noise must be a non-negative std, got "
@@ -115,7 +123,7 @@ def agent_action_map(env):
     return to_agent
 
 
-def _make_expert(name, env, label, log):
+def _make_expert(name, env, label, log, excitation_margin=0.0):
     t0 = time.perf_counter()
     family = getattr(env.unwrapped, "task_family", None)
     if EXPERTS[name] != family:
@@ -124,9 +132,10 @@ def _make_expert(name, env, label, log):
     if name == "tvlqr":
         from ..control import CycleLQR
 
-        expert = CycleLQR.from_ocp(env)
+        expert = CycleLQR.from_ocp(env, excitation_margin=excitation_margin)
         log(f"{label} imitation: expert built in {time.perf_counter() - t0:.1f} s (OCP "
-            f"{expert.result.mean_q_rmse_deg:.2f} deg)")
+            f"{expert.result.mean_q_rmse_deg:.2f} deg"
+            + (f", excitation margin {excitation_margin:g}" if excitation_margin else "") + ")")
     else:
         from ..control import PendulumOCPExpert
 
@@ -166,7 +175,7 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
     env = make_single_env(config)
     to_agent = agent_action_map(env)
     env.reset(seed=seed)
-    expert = _make_expert(opts["expert"], env, label, log)
+    expert = _make_expert(opts["expert"], env, label, log, opts["excitation_margin"])
     rng = np.random.default_rng(seed)
     policy = model.policy
     params = (list(policy.features_extractor.parameters())

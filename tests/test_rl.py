@@ -6,6 +6,7 @@ Smoke tests only (a few hundred steps): no training to a result runs in CI.
 import json
 import os
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -360,6 +361,31 @@ def test_assist_stats_count_forces_against_body_weight_and_the_cap():
     assert s["share_above_25bw"] == pytest.approx({"pelvis_tx": 0.5, "pelvis_ty": 0.5})
     assert s["share_at_cap"] == pytest.approx({"pelvis_tx": 0.25, "pelvis_ty": 0.25,
                                                "pelvis_tilt": 0.25})
+    # an agent that reaches 40 % of the peaks (a warm start's residual) is at its cap more
+    s = assist_stats(forces, peak, bw, reach=0.4 * peak)
+    assert s["share_at_cap"]["pelvis_ty"] == 0.25
+    assert s["share_at_agent_cap"] == pytest.approx({"pelvis_tx": 0.25, "pelvis_ty": 0.25,
+                                                     "pelvis_tilt": 0.25})
+    s = assist_stats(forces, peak, bw, reach=0.1 * peak)
+    # >= 100, 200, 50: tx 300, 100, 1000; ty 2000, 200; tilt 500
+    assert s["share_at_agent_cap"] == pytest.approx({"pelvis_tx": 0.75, "pelvis_ty": 0.5,
+                                                     "pelvis_tilt": 0.25})
+
+
+def test_assist_reach_goes_through_the_agents_wrappers(subject01):
+    """The agent's cap on the assist: the peaks through a warm start's residual (its
+    residual_scale of each half range, no feedforward on the assist), the peaks without."""
+    from mtg_envs.rl.evaluation import assist_reach
+    from mtg_envs.rl.feedforward import FeedforwardResidual
+
+    env = gym.make("mtg_envs/GaitTrackTorque-v1", assist=True)
+    base = env.unwrapped
+    env.reset(seed=0)
+    np.testing.assert_allclose(assist_reach(env), base.assist_peak)
+    table = np.zeros((base.steps_per_cycle, base.action_space.shape[0]))
+    warm = FeedforwardResidual(env, table, 0.4)
+    warm.reset(seed=0)
+    np.testing.assert_allclose(assist_reach(warm), 0.4 * base.assist_peak)
 
 
 def run_steps_per_cycle(run):

@@ -45,21 +45,51 @@ ASSIST_BW_FRACTION = 0.25
 ASSIST_NAMES = ("pelvis_tx", "pelvis_ty", "pelvis_tilt")
 
 
-def assist_stats(forces, peak, body_weight_n: float) -> dict:
+def assist_stats(forces, peak, body_weight_n: float, reach=None) -> dict:
     """What the assist did over an episode: ``forces`` ``(steps, 3)`` of the pelvis
     residual actuators (N, N, N m), their ``peak`` and the body weight (N). Per actuator:
     mean |force| (and, tx and ty, in % body weight), the share of steps above
-    ASSIST_BW_FRACTION of body weight (tx, ty), the share at the cap (>= 99.9 % of it)."""
+    ASSIST_BW_FRACTION of body weight (tx, ty), the share at the actuator's cap (>= 99.9 %
+    of ``peak``) and at the agent's (``reach``: the most its actions command through its
+    wrappers, :func:`assist_reach`; a warm start's residual reaches a fraction of the peak;
+    default ``peak``)."""
     f = np.abs(np.asarray(forces, float).reshape(-1, 3))
-    out = {"mean_abs": {}, "mean_abs_bw_pct": {}, "share_above_25bw": {}, "share_at_cap": {}}
+    reach = peak if reach is None else reach
+    out = {"mean_abs": {}, "mean_abs_bw_pct": {}, "share_above_25bw": {}, "share_at_cap": {},
+           "share_at_agent_cap": {}, "agent_cap": {}}
     for k, name in enumerate(ASSIST_NAMES):
         out["mean_abs"][name] = float(f[:, k].mean())
         out["share_at_cap"][name] = float(np.mean(f[:, k] >= 0.999 * peak[k]))
+        out["share_at_agent_cap"][name] = float(np.mean(f[:, k] >= 0.999 * reach[k]))
+        out["agent_cap"][name] = float(reach[k])
         if name != "pelvis_tilt":  # a moment, N m: no share of body weight
             out["mean_abs_bw_pct"][name] = float(100 * f[:, k].mean() / body_weight_n)
             out["share_above_25bw"][name] = float(np.mean(
                 f[:, k] > ASSIST_BW_FRACTION * body_weight_n))
     return out
+
+
+def assist_reach(env) -> np.ndarray:
+    """The largest |force| (N, N, N m) the agent's actions command on each pelvis residual
+    actuator of a gait env with assist: the agent's extreme actions mapped through
+    ``env``'s action wrappers (outermost first) to the env's actions, times the peaks.
+    The assist has no feedforward (:func:`~mtg_envs.rl.feedforward.ocp_actions`), so the
+    map does not depend on the reference frame."""
+    import gymnasium as gym
+
+    base = env.unwrapped
+    chain, e = [], env
+    while isinstance(e, gym.Wrapper):
+        chain.append(e)
+        e = e.env
+    reach = np.zeros(3)
+    for bound in (env.action_space.low, env.action_space.high):
+        a = np.asarray(bound, np.float64)
+        for w in chain:
+            if isinstance(w, gym.ActionWrapper):
+                a = np.asarray(w.action(a), np.float64)
+        reach = np.maximum(reach, np.abs(a[-3:]))
+    return np.minimum(reach, 1.0) * base.assist_peak
 
 
 def mean_assist(stats: list) -> dict:
@@ -86,9 +116,12 @@ def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_lis
         from ..ocp.tracking import body_weight
 
         weight = body_weight(base.model)
+    reach = None
     for k in range(episodes):
         options = options_list[k % len(options_list)] if options_list else None
         obs, info = env.reset(seed=seed + k, options=options)
+        if assisted and reach is None:  # (a warm start's map needs a reset env)
+            reach = assist_reach(env)
         rec = {"family": base.task_family, "seed": seed + k, "options": options,
                "return": 0.0, "length": 0,
                "terminated": False, "truncated": False}
@@ -128,7 +161,7 @@ def run_episodes(policy, env: gym.Env, episodes: int, seed: int = 0, options_lis
             rec["termination"] = info.get("termination") if terminated else None
             rec["cycles"] = rec["length"] / base.steps_per_cycle
             if assisted:
-                rec["assist"] = assist_stats(assist, base.assist_peak, weight)
+                rec["assist"] = assist_stats(assist, base.assist_peak, weight, reach)
             for key in ("tracking_rmse_deg", "pelvis_rmse", "torque_rmse"):
                 if key in info:
                     rec[key] = dict(info[key])

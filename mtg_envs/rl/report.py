@@ -175,8 +175,10 @@ def assist_text(a) -> str:
         unit = "N m" if n == "pelvis_tilt" else "N"
         bw = (f" ({a['mean_abs_bw_pct'][n]:.0f} % BW, {100 * a['share_above_25bw'][n]:.0f} % "
               f"of steps > 25 % BW)" if n in a["mean_abs_bw_pct"] else "")
+        agent = a.get("share_at_agent_cap", a["share_at_cap"])  # older records: the cap
         parts.append(f"{n[7:]} {a['mean_abs'][n]:.0f} {unit}{bw}, "
-                     f"{100 * a['share_at_cap'][n]:.0f} % at cap")
+                     f"{100 * a['share_at_cap'][n]:.0f} % at cap, "
+                     f"{100 * agent[n]:.0f} % at the agent's")
     return "assist: mean abs force " + "; ".join(parts)  # (no pipes: a Markdown cell)
 
 

@@ -21,6 +21,7 @@ POLICIES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__
 #: policy -> the README row's mean joint RMSE (deg) and share of full episodes (10
 #: episodes from seed 20000)
 ROWS = {"gait-td-dagger-ppo": (2.87, 1.0), "gait-td-warm-ppo": (1.96, 1.0),
+        "gait-td-warm-ppo-seed1": (1.50, 1.0), "gait-td-warm-ppo-seed2": (1.50, 1.0),
         "gait-td-daggerp-ppo": (3.97, 1.0), "gait-td-daggerp-ppo-seed2": (4.44, 1.0),
         "gait-mtg-fitted-warm-ppo": (2.44, 1.0), "gait-mtg-fitted-ppo": (5.86, 0.8),
         "run-td-dagger-ppo": (4.51, 1.0), "run-td-dagger-ppo-seed1": (5.01, 1.0),

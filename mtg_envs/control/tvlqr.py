@@ -150,7 +150,7 @@ class CycleLQR:
         repeats without a jump, and for MTGs with activation dynamics with the
         activation rates those dynamics can follow, their excitations in
         ``[excitation_margin, 1 - excitation_margin]``: the headroom the feedback has
-        around a nominal that would otherwise sit at the MTGs' full excitation)."""
+        around a nominal that would otherwise sit at an excitation bound, 0 or 1)."""
         from ..rl.feedforward import ocp_nominal, tracking_ocp
 
         t0 = time.perf_counter()

@@ -97,11 +97,13 @@ class GaitVectorEnv(BatchedVectorEnv):
             return self._act[ids][:, self._act_adr]
         return self._excitation[ids]
 
-    def _observe(self, ids=slice(None), frames=None):
+    def _observe(self, ids=slice(None), frames=None, act=None):
+        """Observations of simulations ``ids`` (``frames``, ``act``: theirs, if known)."""
         if frames is None:
             frames = self.task.frames(self._steps[ids])
-        return self.task.observe(self._qpos[ids], self._qvel[ids], self._activation(ids),
-                                 frames)
+        if act is None:
+            act = self._activation(ids)
+        return self.task.observe(self._qpos[ids], self._qvel[ids], act, frames)
 
     def reset(self, *, seed=None, options=None):
         """Reset every env; ``seed`` an int (env i gets ``seed + i``) or a list."""
@@ -157,7 +159,7 @@ class GaitVectorEnv(BatchedVectorEnv):
                 tau = tau + self._passive[:, env._joint_dofs]
             self._sq_tau[ok] += task.torque_error_sq(tau, frames)[ok]
         terminated = (codes != 0) | diverged
-        obs = task.observe(self._qpos, self._qvel, act, frames)
+        obs = self._observe(frames=frames, act=act)
         if any_diverged:
             reward = np.where(diverged, 0.0, reward)
             obs[diverged] = self._obs[diverged]  # the last finite observation

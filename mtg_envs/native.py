@@ -211,7 +211,9 @@ def _check_build(fun: ca.Function, lib: str, compiler: str) -> None:
 
     rng = np.random.default_rng(0)
     inputs = [rng.uniform(0.1, 0.9, fun.nnz_in(i)) for i in range(fun.n_in())]
-    expected = [np.asarray(ca.DM(v)).ravel() for v in
+    # nonzeros(): CasADi's column-major storage, the C function's layout (a matrix output
+    # raveled row-major would read as a different library)
+    expected = [np.asarray(ca.DM(v).nonzeros()) for v in
                 fun.call([ca.DM(x) for x in inputs])]
     spec = {"lib": lib, "name": fun.name(), "inputs": [x.tolist() for x in inputs],
             "out_sizes": [fun.nnz_out(i) for i in range(fun.n_out())],

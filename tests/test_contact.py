@@ -91,6 +91,29 @@ def _random_states(model, rng, n):
         yield q, rng.uniform(-0.5, 0.5, model.nv)
 
 
+def test_a_fresh_build_of_the_compiled_contact_passes_its_check(tmp_path, monkeypatch):
+    """The contact function has matrix outputs (3 x spheres): the build check once raveled
+    CasADi's answer row-major against the C library's column-major buffers, refused every
+    fresh build and left the envs on CasADi's VM (the warning only; same values, slower)."""
+    from mtg_envs.contact.actuation import ContactActuation
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    m = mujoco.MjModel.from_xml_path(asset_path("hat2d.xml"))
+    native, vm = ContactActuation(m, backend="native"), ContactActuation(m, backend="casadi")
+    d_native, d_vm = mujoco.MjData(m), mujoco.MjData(m)
+    native.bind(d_native)  # raised NativeUnavailable ("computes other values") before
+    vm.bind(d_vm)
+    assert native.backend == "native" and list(tmp_path.rglob("smooth_contact_*.so"))
+    rng = np.random.default_rng(1)
+    for q, v in _random_states(m, rng, 20):
+        for d, act in ((d_native, native), (d_vm, vm)):
+            d.qpos[:], d.qvel[:] = q, v
+            act.apply()
+        np.testing.assert_allclose(native.force, vm.force, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(native.point, vm.point, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(d_native.ctrl, d_vm.ctrl, rtol=1e-12, atol=1e-9)
+
+
 @pytest.mark.parametrize("env_id", ["mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1"])
 def test_env_and_casadi_dynamics_agree_on_contact_forces_and_accelerations(subject01, env_id):
     env = gym.make(env_id, contact="smooth").unwrapped

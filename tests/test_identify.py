@@ -169,6 +169,58 @@ def test_bad_input_is_refused_with_a_reason(tmp_path):
         identify(s, ranges=str(nothing))
 
 
+def test_a_ranges_file_with_a_base_adds_and_replaces_entries(tmp_path):
+    base = load_ranges("hat2d")
+    fast = load_ranges("hat2d-fast")
+    assert set(base.bounds) < set(fast.bounds) and fast.spread == base.spread
+    assert fast.bound("ankle_angle", "extensor", "qdot_max").high == pytest.approx(16.0)
+    assert base.bound("ankle_angle", "extensor", "qdot_max") is None
+    for key, b in base.bounds.items():  # hat2d's own ranges kept
+        assert fast.bounds[key] == b
+    child = tmp_path / "child.json"
+    child.write_text(json.dumps({"base": "hat2d", "spread": {"h": {"absolute": 0.3}},
+                                 "ranges": {"knee_angle": {"flexor": {"tau0": {
+                                     "low": 60.0, "high": 200.0}}}}}))
+    r = load_ranges(str(child))
+    assert r.bound("knee_angle", "flexor", "tau0").high == 200.0  # replaced
+    assert r.bound("knee_angle", "extensor", "tau0") == base.bound("knee_angle", "extensor",
+                                                                    "tau0")
+    assert r.sd("h", 1.0) == 0.3 and r.sd("tau0", 100.0) == base.sd("tau0", 100.0)
+    loop = tmp_path / "loop.json"
+    loop.write_text(json.dumps({"base": str(loop)}))
+    with pytest.raises(ValueError, match="cycle"):
+        load_ranges(str(loop))
+    orphan = tmp_path / "orphan.json"
+    orphan.write_text(json.dumps({"base": "no-such-ranges"}))
+    with pytest.raises(ValueError, match="no-such-ranges"):
+        load_ranges(str(orphan))
+
+
+def test_body_size_scaling_follows_dynamic_similarity():
+    """Hof (1996): moments scale with m g l, angular velocities with sqrt(g / l); angles
+    and the damping's normalised factor are kept, so eq. 7's damping scales with
+    tau0 / qdot_max; a subject scaled to itself is unchanged."""
+    from mtg_envs.mtg.scaling import BodySize, scale_to_body
+
+    a, b = BodySize(72.6, 0.88), BodySize(60.0, 0.95)
+    s = scale_to_body(HAT2D, a, b)
+    torque, speed = (60.0 * 0.95) / (72.6 * 0.88), np.sqrt(0.88 / 0.95)
+    for j0, j1 in zip(HAT2D.joints, s.joints):
+        for kind in ("flexor", "extensor"):
+            m0, m1 = getattr(j0, kind), getattr(j1, kind)
+            assert m1.tau0 == pytest.approx(m0.tau0 * torque)
+            assert m1.qdot_max == pytest.approx(m0.qdot_max * speed)
+            assert (m1.h, m1.p, m1.k, m1.l0) == (m0.h, m0.p, m0.k, m0.l0)
+        assert j1.damping == pytest.approx(j0.damping * torque / speed)
+    assert "Hof 1996" in s.source and s.tau_act == HAT2D.tau_act
+    same = scale_to_body(HAT2D, a, a)
+    assert same.joints == HAT2D.joints
+    with pytest.raises(ValueError, match="mass"):
+        BodySize(0.0, 0.9)
+    with pytest.raises(ValueError, match="leg_length"):
+        BodySize(70.0, float("nan"))
+
+
 def test_subject01_parameters_fitted_outside_the_cycle_track_it(subject01):
     """Held out in time: identified on the frames outside the first right gait cycle,
     tested by MTG tracking (cost B) of that cycle, against Table 3's 3.90 deg / 5.37 N m."""

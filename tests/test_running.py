@@ -99,3 +99,33 @@ def test_the_registered_running_envs_use_subject02s_model_and_cycle(hamner):
     assert mtg.unwrapped.fullpath == example_model("subject02-running", "mtg")
     with pytest.raises(KeyError, match="unknown dataset"):
         example_model("subject03")
+
+
+def test_running_needs_the_fast_ranges_and_then_tracks_within_2_deg(running):
+    """Table 3's maximal velocities leave no torque where running has it (the ankle
+    extensors' 8 rad/s against push-off at 11 rad/s; the lumbar MTGs' 0.38-0.65 rad/s):
+    with hat2d-fast (hat2d plus velocity ranges) the fit on the frames outside the
+    tracked cycle moves them past the data's velocities, and the held-out cycle is
+    tracked within the issue's 2 deg with the TD cost's terms (cost B without qddot)."""
+    from mtg_envs.jobs.fit_mtg import split_samples, trial_samples
+    from mtg_envs.mtg import HAT2D
+    from mtg_envs.mtg.identify import identify
+    from mtg_envs.ocp import track
+    from mtg_envs.ocp.tracking import COST_FUNCTIONS
+
+    trial, model = running
+    cycle = trial.gait_cycle("calcn_r")
+    samples = trial_samples(trial, model)
+    part, _, _ = split_samples(samples, (cycle.time[0], cycle.time[-1]), "outside-cycle")
+    k = samples.joint_names.index("ankle_angle_l")
+    push_off = -samples.theta_dot[:, k][samples.tau[:, k] < 0].min()  # extensors shortening
+    assert push_off > HAT2D["ankle_angle_l"].extensor.qdot_max
+    res = identify(part, HAT2D, "hat2d-fast")
+    assert res.success
+    fitted = {(r["group"], r["kind"], r["name"]): r for r in res.parameters}
+    assert fitted[("ankle_angle", "extensor", "qdot_max")]["fitted"] > push_off
+    assert fitted[("lumbar_extension", "flexor", "qdot_max")]["fitted"] > 0.65
+    assert not fitted[("ankle_angle", "extensor", "qdot_max")]["cited"]  # ours, reported
+    r = track(cycle, model, "MTG", mtg_params=res.table, max_iter=3000,
+              weights=COST_FUNCTIONS["B"][:3] + (0.0,))
+    assert r.success and r.mean_q_rmse_deg <= 2.0, r.summary()

@@ -71,9 +71,21 @@ def split_samples(samples: TorqueSamples, window, split: str):
 
 
 def run_fit_mtg(out_dir="out/fit_mtg", splits=SPLITS, a_max=0.9, track_window=True,
-                plots=True, trial=None, xml_file="hat2d.xml") -> dict:
+                plots=True, trial=None, xml_file="hat2d.xml", ranges="hat2d",
+                weights=None) -> dict:
+    """Identify on each split, track the window with each table; see the module docstring.
+
+    ``ranges``: the identification's ranges file (a bundled name, e.g. ``hat2d-fast``
+    for running, or a path); ``weights``: the MTG tracking's (w1, w2, w3, w4), default
+    cost B (thesis Table 6). The TD tracking keeps its own cost (Table 4).
+    """
     from ..data import subject01_trial
+    from ..mtg.identify import load_ranges
     from ..ocp import track
+    from ..ocp.tracking import COST_FUNCTIONS
+
+    ranges = load_ranges(ranges)
+    weights = tuple(float(w) for w in (weights or COST_FUNCTIONS["B"]))
 
     os.makedirs(os.path.join(out_dir, "tables"), exist_ok=True)
     model = mujoco.MjModel.from_xml_path(asset_path(xml_file))
@@ -82,14 +94,15 @@ def run_fit_mtg(out_dir="out/fit_mtg", splits=SPLITS, a_max=0.9, track_window=Tr
     window = (float(cycle.time[0]), float(cycle.time[-1]))
     samples = trial_samples(trial, model)
     held_all = samples.select(in_window(samples, window))
-    results = {"window_s": list(window), "a_max": a_max, "splits": {}, "tracking": {}}
+    results = {"window_s": list(window), "a_max": a_max, "ranges": ranges.path or ranges.name,
+               "mtg_cost_weights": list(weights), "splits": {}, "tracking": {}}
     print(f"fit-mtg: {len(samples)} frames {trial.time[0]:.2f}-{trial.time[-1]:.2f} s; "
           f"tracked window {window[0]:.2f}-{window[1]:.2f} s (first right gait cycle)")
 
     fits, parts = {}, {}
     for split in splits:
         part, held_joints, words = split_samples(samples, window, split)
-        res = identify(part, HAT2D, a_max=a_max, name=f"hat2d-{split}")
+        res = identify(part, HAT2D, ranges, a_max=a_max, name=f"hat2d-{split}")
         fits[split], parts[split] = res, (part, words)
         path = save_table(res.table, os.path.join(out_dir, "tables", f"hat2d-{split}.json"),
                           provenance={"identified on": words, "mode": res.mode,
@@ -117,7 +130,8 @@ def run_fit_mtg(out_dir="out/fit_mtg", splits=SPLITS, a_max=0.9, track_window=Tr
     if track_window:
         def run(key, kind, params=HAT2D):
             t = time.perf_counter()
-            r = track(cycle, model, kind, cost="B", mtg_params=params, max_iter=3000)
+            r = track(cycle, model, kind, cost="B", mtg_params=params, max_iter=3000,
+                      weights=weights if kind == "MTG" else None)
             s = r.solution
             results["tracking"][key] = {**r.summary(), "iterations": s.iterations,
                                         "solve_s": s.solve_s,
@@ -158,7 +172,7 @@ def run_fit_mtg(out_dir="out/fit_mtg", splits=SPLITS, a_max=0.9, track_window=Tr
 
 
 def _markdown(results, splits) -> str:
-    from ..ocp.tracking import TABLE_JOINTS
+    from ..ocp.tracking import COST_FUNCTIONS, TABLE_JOINTS
 
     head = ("| parameters | identified on | mean q RMSE [deg] | mean tau RMSE [N m] | "
             "held-out joints: q / tau | IPOPT it | solve [s] |\n| --- | --- | --- | --- | "
@@ -179,8 +193,11 @@ def _markdown(results, splits) -> str:
         per.append(f"| {key} | " + " | ".join(
             f"{r['q_rmse_deg'][j]:.2f} / {r['tau_rmse_Nm'][j]:.2f}" for j in TABLE_JOINTS) + " |")
     w = results["window_s"]
-    return (f"MTG tracking, cost B, subject01's first right gait cycle ({w[0]:.2f}-{w[1]:.2f} s), "
-            "trapezoidal, one interval per frame\n\n" + head + "\n".join(rows) + "\n"
+    cost = ("cost B" if tuple(results["mtg_cost_weights"]) == COST_FUNCTIONS["B"] else
+            "weights (w1, w2, w3, w4) = " + str(tuple(results["mtg_cost_weights"])))
+    return (f"MTG tracking ({cost}; TD: Table 4's cost), the trial's first right gait cycle "
+            f"({w[0]:.2f}-{w[1]:.2f} s), trapezoidal, one interval per frame; identification "
+            f"ranges {os.path.basename(str(results['ranges']))}\n\n" + head + "\n".join(rows) + "\n"
             + "\n".join(per) + "\n")
 
 

@@ -152,16 +152,26 @@ class IdentificationRanges:
         return s["relative"] * abs(prior) if "relative" in s else s["absolute"]
 
 
-def load_ranges(ranges="hat2d") -> IdentificationRanges:
-    """Ranges from an :class:`IdentificationRanges`, a bundled name or a JSON path."""
+def load_ranges(ranges="hat2d", _seen=()) -> IdentificationRanges:
+    """Ranges from an :class:`IdentificationRanges`, a bundled name or a JSON path.
+
+    A file may name a ``"base"`` (a bundled name or a path): it then holds the base's
+    ranges and spreads, its own entries added or replacing the base's entry for the same
+    (group, kind, parameter), e.g. ``hat2d-fast`` = ``hat2d`` plus velocity ranges.
+    """
     if isinstance(ranges, IdentificationRanges):
         return ranges
     path = resolve_json(ranges, RANGE_DIR, "ranges")
     try:
         with open(path) as f:
             doc = json.load(f)
-        bounds = {}
-        for group, kinds in doc["ranges"].items():
+        base = None
+        if "base" in doc:
+            if os.path.realpath(path) in _seen:
+                raise ValueError(f"'base' {doc['base']!r} makes a cycle")
+            base = load_ranges(doc["base"], (*_seen, os.path.realpath(path)))
+        bounds = dict(base.bounds) if base else {}
+        for group, kinds in (doc["ranges"] if base is None else doc.get("ranges", {})).items():
             for kind, fields in kinds.items():
                 for name, b in fields.items():
                     if name not in FITTABLE:
@@ -171,11 +181,12 @@ def load_ranges(ranges="hat2d") -> IdentificationRanges:
                     bounds[(group, kind, name)] = Bound(float(b["low"]), float(b["high"]),
                                                         bool(b.get("cited", False)),
                                                         str(b.get("source", "")))
-        spread = {k: v for k, v in doc["spread"].items()}
+        spread = {**(base.spread if base else {}), **doc.get("spread", {})}
         for name in FITTABLE:
             if name not in spread or not ({"relative", "absolute"} & set(spread[name])):
                 raise ValueError(f"spread.{name}: give 'relative' or 'absolute'")
-    except (KeyError, TypeError, ValueError, json.JSONDecodeError) as e:
+    except (KeyError, TypeError, ValueError, AttributeError, FileNotFoundError,
+            json.JSONDecodeError) as e:  # a base's own error names the base's file
         raise ValueError(f"{path}: not a valid ranges file ({type(e).__name__}: {e})") from None
     return IdentificationRanges(doc.get("name", os.path.basename(path)), bounds, spread, path)
 

@@ -116,20 +116,30 @@ def main(argv=None):
 
     with open(os.path.join(args.out, "results.json"), "w") as f:
         json.dump(results, f, indent=1)
-    labels = list(dict.fromkeys(r["table"] for r in results["runs"] if r["table"] != "TD"))
-    for cost in args.costs:
-        print(f"\nMTG cost {cost} (TD: Table 4's cost), mean joint RMSE deg / N m:\n")
-        print("| tracked cycle | TD | " + " | ".join(labels) + " |")
-        print("| --- |" + " --- |" * (len(labels) + 1))
-        for cycle_key in ("running", "walking"):
-            cells = []
-            for label in ["TD"] + labels:
-                recs = [r for r in results["runs"] if r["cycle"] == cycle_key
-                        and r["table"] == label and (label == "TD" or r["cost"] == cost)]
-                cells.append(f"{recs[0]['q_rmse_deg']:.2f} / {recs[0]['tau_rmse_Nm']:.1f}"
-                             if recs else "-")
-            print(f"| {cycle_key} | " + " | ".join(cells) + " |")
+    print("\n" + markdown(results, list(fits), args.costs))
     print(f"\nwrote {args.out}/results.json")
+
+
+def markdown(results, fit_names, costs) -> str:
+    """One row per tracked cycle and cost; a table used on the other subject shows
+    'as is (scaled: x)'; deg / N m."""
+    def cell(cycle, table, cost):
+        got = {r["table"]: r for r in results["runs"] if r["cycle"] == cycle
+               and (r["cost"] == cost or table == "TD")}
+        fmt = "{q_rmse_deg:.2f} / {tau_rmse_Nm:.1f}".format
+        if table in got:
+            return fmt(**got[table])
+        return f"{fmt(**got[table + ' (as is)'])} (scaled: {fmt(**got[table + ' (scaled)'])})"
+
+    lines = ["mean joint RMSE, deg / N m (TD: Table 4's cost; tables used on the other "
+             "subject: as is and scaled to its body)", "",
+             "| tracked cycle | MTG cost | TD | Table 3 | " + " | ".join(fit_names) + " |",
+             "| --- | --- |" + " --- |" * (len(fit_names) + 2)]
+    for cycle in ("running", "walking"):
+        for cost in costs:
+            lines.append(f"| {cycle} | {cost} | " + " | ".join(
+                cell(cycle, t, cost) for t in ["TD", "Table 3", *fit_names]) + " |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -220,6 +220,37 @@ def test_reference_played_through_the_model_touches_the_ground():
     assert np.max(np.abs(lows)) < 0.015
 
 
+def test_reset_on_ground_lifts_each_reset_until_it_stands_on_the_floor():
+    """The measured pose is 1-2.5 cm into subject01's floor at every frame of the cycle
+    (the swing toe too, at 32-37 %); reset_on_ground raises pelvis_ty by exactly that, the
+    noise and every other coordinate as without it; the lowest sphere then touches z = 0."""
+    from mtg_envs.contact.spheres import read_spheres
+
+    plain, lifted = make(MTG), make(MTG, reset_on_ground=True)
+    assert plain.task.reset_lift is None
+    lift = lifted.task.reset_lift
+    assert lift.shape == (lifted.ref.n,) and 0.009 < lift.min() and lift.max() < 0.026
+    sph = read_spheres(lifted.model)
+    m, d = lifted.model, lifted.data
+    for k in range(0, lifted.ref.n, 7):
+        d.qpos[:] = lifted.ref.q[k]
+        d.qpos[1] += lift[k]
+        mujoco.mj_kinematics(m, d)
+        low = min(d.xpos[b][2] + d.xmat[b].reshape(3, 3)[2] @ c - r
+                  for b, c, r in zip(sph.body_ids, sph.centres, sph.radii))
+        assert low == pytest.approx(0.0, abs=1e-12)
+    for seed in (0, 20009):
+        plain.reset(seed=seed)
+        lifted.reset(seed=seed)
+        assert plain._step_index == lifted._step_index
+        dq = lifted.data.qpos - plain.data.qpos
+        assert dq[1] == pytest.approx(lift[lifted._step_index], abs=1e-12)
+        assert np.all(np.delete(dq, 1) == 0)
+        np.testing.assert_array_equal(lifted.data.qvel, plain.data.qvel)
+    with pytest.raises(TypeError, match="reset_on_ground"):
+        make(TD, reset_on_ground="yes")
+
+
 @pytest.mark.parametrize("kwargs, error, message", [
     ({"effort_weight": float("nan")}, ValueError, "effort_weight must be finite"),
     ({"effort_weight": -1.0}, ValueError, r"effort_weight must be in \[0, inf\)"),

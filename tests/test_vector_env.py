@@ -18,7 +18,8 @@ def _single(env_id, **kwargs):
     ("mtg_envs/GaitTrackMTG-v1", {}, 1.0),
     ("mtg_envs/GaitTrackMTG-v1", {"initial_activation": "reference"}, 1.0),
     ("mtg_envs/GaitTrackTorque-v1", {"assist": True}, 0.3),
-], ids=["mtg", "mtg-reference-activation", "torque-assist"])
+    ("mtg_envs/GaitTrackTorque-v1", {"reset_on_ground": True}, 0.3),
+], ids=["mtg", "mtg-reference-activation", "torque-assist", "torque-on-ground"])
 def test_same_episodes_as_single_envs(env_id, kwargs, scale):
     n, horizon = 3, 40
     venv = gym.make_vec(env_id, num_envs=n, max_episode_steps=horizon, **kwargs)

@@ -24,6 +24,9 @@ def add_arguments(p, parser_class) -> None:
     p.add_argument("--excitation-margin", type=float, default=0.0, metavar="M",
                    help="MTG models: the nominal's excitations in [M, 1 - M], the headroom "
                         "the feedback has (default 0)")
+    p.add_argument("--reset-on-ground", action="store_true",
+                   help="the env's reset_on_ground: each reset raised until its lowest "
+                        "contact sphere touches the floor (default: the measured pose)")
     p.add_argument("--out", default="out/control_gait", help="output folder")
 
 
@@ -57,7 +60,8 @@ def run(args) -> int:
     try:
         run_control_gait(args.out, args.model, args.fitted_table, args.episodes, args.seed,
                          motion=args.motion, initial_activation=args.initial_activation,
-                         excitation_margin=args.excitation_margin)
+                         excitation_margin=args.excitation_margin,
+                         reset_on_ground=args.reset_on_ground)
     except NominalCycleError as e:  # the model cannot follow the cycle: say so in one line
         raise UserError(f"{e} (the MTG table may lack the capacity for this motion: "
                         "docs/your-own-data.md)") from None

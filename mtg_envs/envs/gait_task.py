@@ -27,6 +27,23 @@ def mean_square(x: np.ndarray) -> np.ndarray:
     return (x * x).sum(axis=-1) / x.shape[-1]
 
 
+def ground_lift(model, ref, spheres) -> np.ndarray:
+    """Per reference frame, how far (m, >= 0) the reference pose must be raised for its
+    lowest contact sphere to touch the floor (z = 0) instead of entering it; 0 where no
+    sphere is below the floor (a flight phase is not lowered)."""
+    import mujoco
+
+    data = mujoco.MjData(model)
+    lift = np.zeros(ref.n)
+    for k in range(ref.n):
+        data.qpos[:] = ref.q[k]
+        mujoco.mj_kinematics(model, data)
+        low = min(data.xpos[b][2] + data.xmat[b].reshape(3, 3)[2] @ c - r
+                  for b, c, r in zip(spheres.body_ids, spheres.centres, spheres.radii))
+        lift[k] = max(0.0, -float(low))
+    return lift
+
+
 class GaitTask:
     """The task's numbers for one model and reference (see the module docstring).
 
@@ -38,14 +55,17 @@ class GaitTask:
         reference_steps: env steps ahead of the observed reference poses.
         height_range, max_tilt, max_pose, max_tx: the termination thresholds.
         reset_noise_scale: uniform noise on the initial qpos and qvel.
+        reset_lift: m, per reference frame, added to pelvis_ty at a reset (before the
+            noise; :func:`ground_lift`), or None (no lift).
     """
 
     def __init__(self, ref, model, *, reward_weights, effort_weight, assist_weight,
                  reference_steps, height_range, max_tilt, max_pose, max_tx,
-                 reset_noise_scale):
+                 reset_noise_scale, reset_lift=None):
         self.ref = ref
         self.effort_weight, self.assist_weight = effort_weight, assist_weight
         self.reset_noise_scale = reset_noise_scale
+        self.reset_lift = None if reset_lift is None else np.asarray(reset_lift, float)
         self.joint_qpos = np.array([model.joint(j).qposadr[0] for j in JOINTS])
         self.joint_dofs = np.array([model.joint(j).dofadr[0] for j in JOINTS])
         self.pelvis_qpos = np.array([model.joint(j).qposadr[0] for j in PELVIS])
@@ -108,6 +128,8 @@ class GaitTask:
         span = ref.n if ref.cyclic else ref.n - 1
         step = int(phase * span) % span
         qpos, qvel = ref.q_at(step), ref.qdot[step].copy()
+        if self.reset_lift is not None:
+            qpos[self.pelvis_qpos[1]] += self.reset_lift[step]
         n = self.reset_noise_scale
         if n > 0:
             qpos = qpos + rng.uniform(-n, n, size=qpos.shape)

@@ -54,7 +54,8 @@ from ..checks import flag, interval, positive_int, real
 from ..models.planar import JOINTS, PELVIS  # noqa: F401  (the HAT's coordinate names)
 from ..mtg import HAT2D, MTGOptions, MTGSet, load_table
 from .base import MTGMujocoEnv
-from .gait_task import REWARD_TERMS, TERMINATIONS, GaitTask, mean_square
+from ..contact.spheres import read_spheres
+from .gait_task import REWARD_TERMS, TERMINATIONS, GaitTask, ground_lift, mean_square
 from .reference import CyclicReference
 
 #: Ground contact of the gait envs (``contact=`` kwarg): see the module docstring.
@@ -109,6 +110,11 @@ class _GaitTrackEnv(MTGMujocoEnv):
         cyclic_reference: the trial window is a gait cycle, repeated (default); ``False``
             plays any window once (half a cycle, a stretch without a full cycle; a dict
             ``trial`` is then used whole) and truncates the episode at its end.
+        reset_on_ground: raise each reset's pose (pelvis_ty, before the noise) by as much
+            as the reference pose at that frame puts its lowest contact sphere into the
+            floor, so that a reset stands on the floor (default False: the measured pose,
+            whose feet are 0.5-2.4 cm below subject01's floor in stance, and whose swing
+            toe is 0.2-0.6 cm into it at 32-37 % of the cycle: a reset there trips).
         contact: ``"smooth"`` (default): the heel and toe spheres' smooth contact law,
             the one the optimal control uses (:mod:`mtg_envs.contact`); ``"mujoco"``:
             MuJoCo's soft contact between the spheres and the floor (the -v0 envs'
@@ -127,6 +133,7 @@ class _GaitTrackEnv(MTGMujocoEnv):
             raise TypeError("episode_steps was removed in the -v1 envs: Gymnasium's TimeLimit "
                             "owns the horizon; use gym.make(id, max_episode_steps=N)")
         self._cyclic = flag("cyclic_reference", kwargs.pop("cyclic_reference", True))
+        self._reset_on_ground = flag("reset_on_ground", kwargs.pop("reset_on_ground", False))
         contact = kwargs.pop("contact", DEFAULT_CONTACT)
         if contact not in ("smooth", "mujoco"):
             raise ValueError(f"contact must be 'smooth' (the contact law the optimal control "
@@ -199,7 +206,9 @@ class _GaitTrackEnv(MTGMujocoEnv):
                              reference_steps=self._reference_steps,
                              height_range=self._height_range, max_tilt=self._max_tilt,
                              max_pose=self._max_pose, max_tx=self._max_tx,
-                             reset_noise_scale=self._reset_noise_scale)
+                             reset_noise_scale=self._reset_noise_scale,
+                             reset_lift=(ground_lift(m, self.ref, read_spheres(m))
+                                         if self._reset_on_ground else None))
         self._no_act = np.zeros((1, 0))
         self.observation_structure = {"skipped_qpos": 1, "qpos": m.nq - 1,
                                       "pelvis_tx_error": 1, "qvel": m.nv,

@@ -31,16 +31,18 @@ MOTIONS = {"walking": ("mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1"
 DRIFT_DEG = 5.0
 
 
-def _env(model, fitted_table, motion="walking", initial_activation="zero"):
+def _env(model, fitted_table, motion="walking", initial_activation="zero",
+         reset_on_ground=False):
     import gymnasium as gym
 
     import mtg_envs  # noqa: F401
 
     torque_id, mtg_id = MOTIONS[motion]
     if model == "TD":
-        return gym.make(torque_id)
+        return gym.make(torque_id, reset_on_ground=reset_on_ground)
     table = fitted_table if model == "MTG-fitted" else "hat2d"
-    return gym.make(mtg_id, mtg_params=table, initial_activation=initial_activation)
+    return gym.make(mtg_id, mtg_params=table, initial_activation=initial_activation,
+                    reset_on_ground=reset_on_ground)
 
 
 def open_loop_drift(env, ctrl, seeds, steps=500):
@@ -64,12 +66,12 @@ def open_loop_drift(env, ctrl, seeds, steps=500):
 
 def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1000,
                      plot=True, motion="walking", initial_activation="zero",
-                     excitation_margin=0.0):
+                     excitation_margin=0.0, reset_on_ground=False):
     from ..control import CycleLQR
     from ..rl.evaluation import run_episodes, summarise
 
     os.makedirs(out_dir, exist_ok=True)
-    env = _env(model, fitted_table, motion, initial_activation)
+    env = _env(model, fitted_table, motion, initial_activation, reset_on_ground)
     env.reset(seed=seed)
     print(f"control-gait: {model}, {motion}: periodic contact-tracking OCP of the env's cycle, then "
           f"TVLQR ...", flush=True)
@@ -94,6 +96,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
     out = {"model": model, "motion": motion, "env": env.spec.id, "fitted_table": fitted_table,
            "initial_activation": initial_activation if model != "TD" else None,
            "excitation_margin": excitation_margin if model != "TD" else None,
+           "reset_on_ground": reset_on_ground,
            "controller": "periodic TVLQR around the periodic contact-tracking optimum",
            "ocp_mean_q_rmse_deg": res.mean_q_rmse_deg, "ocp_success": res.success,
            "ocp_iterations": res.solution.iterations, "ocp_solve_s": res.solution.solve_s,

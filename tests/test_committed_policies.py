@@ -3,8 +3,9 @@
 Pendulum policies: their cost ratios on I-IV as in the README/docs rows (deterministic
 policy and env). Gait policies: two evaluation episodes each (seeds 20000-20001, the README rows' first two of ten),
 played as `mtg-envs evaluate` plays them: all full 1000-step episodes where the row has
-all ten full (else at least one), and the mean joint-angle RMSE within 25 % of its
-README row (two episodes spread more than ten).
+all ten full, and the mean joint-angle RMSE within 25 % of its README row (two episodes
+spread more than ten); a row with falls, whose mean averages them in, plays all ten of
+its episodes (its share of full episodes within one episode).
 Policies on a fitted MTG table need the table (`mtg-envs fit-mtg --split outside-cycle
 --no-track`, derived from the data, never committed): skipped without it.
 """
@@ -24,6 +25,7 @@ ROWS = {"gait-td-dagger-ppo": (2.87, 1.0), "gait-td-warm-ppo": (1.96, 1.0),
         "gait-td-warm-ppo-seed1": (1.50, 1.0), "gait-td-warm-ppo-seed2": (1.50, 1.0),
         "gait-td-daggerp-ppo": (3.97, 1.0), "gait-td-daggerp-ppo-seed2": (4.44, 1.0),
         "gait-mtg-fitted-warm-ppo": (2.44, 1.0), "gait-mtg-fitted-ppo": (5.86, 0.8),
+        "gait-mtg-fitted-daggerp-ppo": (4.22, 0.8), "gait-mtg-fitted-daggerp-ppo-seed2": (4.44, 0.8),
         "run-td-dagger-ppo": (4.51, 1.0), "run-td-dagger-ppo-seed1": (5.01, 1.0),
         "run-td-daggerp-ppo": (4.29, 1.0), "run-td-daggerp-ppo-seed1": (4.74, 1.0),
         "gait-td-assist-warm-ppo": (1.70, 1.0), "gait-td-assist-warm-ppo-seed2": (1.83, 1.0),
@@ -75,12 +77,16 @@ def test_committed_policy_reproduces_its_row(name, subject01):
         except Exception as e:  # noqa: BLE001  (the running data are another download)
             pytest.skip(f"subject02's running data not available: {e}")
     env = make_single_env(config, evaluation=True, feedforward=make_feedforward(config))
-    records = run_episodes(Policy(model, normalizer), env, 2, seed=REPORT_SEED,
+    rmse_row, full_row = ROWS[name]
+    # a row with falls averages them in: all ten of its episodes are played
+    episodes = 2 if full_row == 1.0 else 10
+    records = run_episodes(Policy(model, normalizer), env, episodes, seed=REPORT_SEED,
                            keep_trajectories=False)
     env.close()
     summary = summarise(records)
-    rmse_row, full_row = ROWS[name]
-    # all full where the row is; else at least one of the two
-    assert summary["full_fraction"] >= (1.0 if full_row == 1.0 else 0.5), summary["terminations"]
+    if episodes == 2:  # all full where the row is
+        assert summary["full_fraction"] == 1.0, summary["terminations"]
+    else:
+        assert summary["full_fraction"] == pytest.approx(full_row, abs=0.1), summary["terminations"]
     rmse = summary["mean_joint_tracking_rmse_deg"]["mean"]
     assert rmse == pytest.approx(rmse_row, rel=0.25)

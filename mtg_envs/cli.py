@@ -32,11 +32,21 @@ def main(argv=None) -> int:
         return _main(argv)
     except (DataNotFoundError, ChecksumError, FetchError, ConfigError, RunError, UserError,
             OsimFormatError, StorageFormatError, TRCFormatError, ExternalLoadsError) as e:
-        print(f"mtg-envs: {e}", file=sys.stderr)
+        print(f"mtg-envs: {one_line(e)}", file=sys.stderr)
         return 2
     except (FileNotFoundError, IsADirectoryError, PermissionError) as e:
-        print(f"mtg-envs: {e.filename or e}: {e.strerror or e}", file=sys.stderr)
+        print(f"mtg-envs: {one_line(e.filename or e)}: {one_line(e.strerror or e)}",
+              file=sys.stderr)
         return 2
+
+
+def one_line(message) -> str:
+    """``message`` as one printable line: whitespace runs (newlines too) become one space,
+    other unprintable characters their escapes (a damaged file's bytes quoted by a
+    library's error must not break the one-line contract)."""
+    text = " ".join(str(message).split())
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
+                   for c in text)
 
 
 def _help(command) -> str:

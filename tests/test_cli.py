@@ -4,6 +4,7 @@ import json
 import os
 import re
 
+import numpy as np
 import pytest
 
 from mtg_envs.cli import main
@@ -270,7 +271,11 @@ def _damaged_copy(tmp_path, what):
     elif what == "no-statistics":
         (run / "vecnormalize.pkl").unlink()
     elif what == "random-statistics":
-        (run / "vecnormalize.pkl").write_bytes(os.urandom(2000))
+        # seeded bytes that make pickle quote them, a newline among them (os.urandom's
+        # did so by chance and broke the line once)
+        junk = bytearray(np.random.default_rng(0).bytes(2000))
+        junk[:6] = b"\x0cW\xa9W\n)"
+        (run / "vecnormalize.pkl").write_bytes(bytes(junk))
     elif what == "other-env":  # the config edited to another env: actions would broadcast
         cfg = (run / "config.toml").read_text()
         (run / "config.toml").write_text(cfg.replace('mtg_envs/PendulumTorque-v1',
@@ -413,3 +418,11 @@ def test_a_read_only_output_folder_is_refused(tmp_path, capsys, monkeypatch):
         locked.chmod(0o755)
     assert not (locked / "dest").exists()
     shutil.rmtree(locked)
+
+
+def test_an_error_quoting_junk_is_still_one_printable_line():
+    from mtg_envs.cli import one_line
+
+    line = one_line("f.pkl could not be loaded ('\x0cW\xa9W\n)\x00,\t end')\n")
+    assert "\n" not in line and line.isprintable()
+    assert line == "f.pkl could not be loaded (' W\xa9W )\\x00, end')"

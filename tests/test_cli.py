@@ -271,11 +271,10 @@ def _damaged_copy(tmp_path, what):
     elif what == "no-statistics":
         (run / "vecnormalize.pkl").unlink()
     elif what == "random-statistics":
-        # seeded bytes that make pickle quote them, a newline among them (os.urandom's
-        # did so by chance and broke the line once)
-        junk = bytearray(np.random.default_rng(0).bytes(2000))
-        junk[:6] = b"\x0cW\xa9W\n)"
-        (run / "vecnormalize.pkl").write_bytes(bytes(junk))
+        # bytes that pickle quotes in its error, a newline among them (os.urandom's did
+        # so by chance and broke the line once)
+        junk = b"F\x0cW\xa9W\x02)\x17\n" + np.random.default_rng(0).bytes(2000)  # FLOAT
+        (run / "vecnormalize.pkl").write_bytes(junk)
     elif what == "other-env":  # the config edited to another env: actions would broadcast
         cfg = (run / "config.toml").read_text()
         (run / "config.toml").write_text(cfg.replace('mtg_envs/PendulumTorque-v1',

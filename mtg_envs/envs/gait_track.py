@@ -113,8 +113,9 @@ class _GaitTrackEnv(MTGMujocoEnv):
         reset_on_ground: raise each reset's pose (pelvis_ty, before the noise) by as much
             as the reference pose at that frame puts its lowest contact sphere into the
             floor, so that a reset stands on the floor (default False: the measured pose,
-            whose feet are 0.5-2.4 cm below subject01's floor in stance, and whose swing
-            toe is 0.2-0.6 cm into it at 32-37 % of the cycle: a reset there trips).
+            whose lowest sphere is 1.0-2.5 cm below the floor at every frame of
+            subject01's cycle, and whose swing toe is 0.2-0.6 cm into it at 32-37 % of
+            the cycle: a reset there trips).
         contact: ``"smooth"`` (default): the heel and toe spheres' smooth contact law,
             the one the optimal control uses (:mod:`mtg_envs.contact`); ``"mujoco"``:
             MuJoCo's soft contact between the spheres and the floor (the -v0 envs'

@@ -25,7 +25,6 @@ import os
 import time
 
 import mujoco
-import numpy as np
 
 from mtg_envs.assets_path import asset_path
 from mtg_envs.data import subject01_trial
@@ -34,7 +33,7 @@ from mtg_envs.jobs.fit_mtg import split_samples, trial_samples
 from mtg_envs.models.examples import example_model
 from mtg_envs.mtg import HAT2D
 from mtg_envs.mtg.identify import TorqueSamples, identify
-from mtg_envs.mtg.scaling import BodySize, scale_to_body
+from mtg_envs.mtg.scaling import BodySize, scale_to_body, similarity_factors
 from mtg_envs.ocp import track
 from mtg_envs.ocp.tracking import COST_FUNCTIONS
 
@@ -43,8 +42,7 @@ COSTS = {"B": COST_FUNCTIONS["B"], "B, no qddot": COST_FUNCTIONS["B"][:3] + (0.0
 
 def to_body(samples: TorqueSamples, source: BodySize, target: BodySize) -> TorqueSamples:
     """Samples of one subject expressed on another's body (Hof 1996, as the tables)."""
-    torque = (target.mass * target.leg_length) / (source.mass * source.leg_length)
-    speed = float(np.sqrt(source.leg_length / target.leg_length))
+    torque, speed = similarity_factors(source, target)
     return TorqueSamples(samples.joint_names, samples.theta, samples.theta_dot * speed,
                          samples.tau * torque, samples.time)
 

@@ -51,11 +51,17 @@ class BodySize:
         return cls(float(model.body_subtreemass[0]), leg)
 
 
+def similarity_factors(source: BodySize, target: BodySize) -> tuple[float, float]:
+    """``(torque, angular velocity)`` factors from ``source``'s body to ``target``'s:
+    ``m_B l_B / (m_A l_A)`` and ``sqrt(l_A / l_B)`` (above)."""
+    torque = (target.mass * target.leg_length) / (source.mass * source.leg_length)
+    return torque, float(np.sqrt(source.leg_length / target.leg_length))
+
+
 def scale_to_body(table: MTGSet, source: BodySize, target: BodySize,
                   name: str | None = None) -> MTGSet:
     """``table`` (fitted on a subject of size ``source``) scaled to ``target`` (above)."""
-    torque = (target.mass * target.leg_length) / (source.mass * source.leg_length)
-    speed = float(np.sqrt(source.leg_length / target.leg_length))
+    torque, speed = similarity_factors(source, target)
 
     def mtg(p):
         return dataclasses.replace(p, tau0=p.tau0 * torque, qdot_max=p.qdot_max * speed)

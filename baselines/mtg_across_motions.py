@@ -61,9 +61,9 @@ def main(argv=None):
         model = mujoco.MjModel.from_xml_path(xml)
         cycle = trial.gait_cycle("calcn_r")
         window = (float(cycle.time[0]), float(cycle.time[-1]))
-        part, _, words = split_samples(trial_samples(trial, model), window, "outside-cycle")
+        part, _, _ = split_samples(trial_samples(trial, model), window, "outside-cycle")
         subjects[key] = dict(model=model, cycle=cycle, window=window, fit_on=part,
-                             size=BodySize.of_model(model), words=words)
+                             size=BodySize.of_model(model))
         print(f"{key}: {trial.name}, held-out cycle {window[0]:.2f}-{window[1]:.2f} s, "
               f"{len(part)} fitting frames; {subjects[key]['size']}")
     walk, run = subjects["walking"], subjects["running"]

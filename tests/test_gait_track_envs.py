@@ -222,8 +222,10 @@ def test_reference_played_through_the_model_touches_the_ground():
 
 def test_reset_on_ground_lifts_each_reset_until_it_stands_on_the_floor():
     """The measured pose is 1-2.5 cm into subject01's floor at every frame of the cycle
-    (the swing toe too, at 32-37 %); reset_on_ground raises pelvis_ty by exactly that, the
-    noise and every other coordinate as without it; the lowest sphere then touches z = 0."""
+    (the spheres sit 12-14 mm low to carry body weight; the swing toe is in the floor
+    too, at 32-37 %); reset_on_ground raises pelvis_ty by exactly that, the noise and
+    every other coordinate as without it; the lowest sphere (MuJoCo's sites) then
+    touches z = 0."""
     from mtg_envs.contact.spheres import read_spheres
 
     plain, lifted = make(MTG), make(MTG, reset_on_ground=True)
@@ -232,12 +234,12 @@ def test_reset_on_ground_lifts_each_reset_until_it_stands_on_the_floor():
     assert lift.shape == (lifted.ref.n,) and 0.009 < lift.min() and lift.max() < 0.026
     sph = read_spheres(lifted.model)
     m, d = lifted.model, lifted.data
+    sites = [m.site(name).id for name in sph.names]  # MuJoCo's own placement of them
     for k in range(0, lifted.ref.n, 7):
         d.qpos[:] = lifted.ref.q[k]
         d.qpos[1] += lift[k]
         mujoco.mj_kinematics(m, d)
-        low = min(d.xpos[b][2] + d.xmat[b].reshape(3, 3)[2] @ c - r
-                  for b, c, r in zip(sph.body_ids, sph.centres, sph.radii))
+        low = (d.site_xpos[sites, 2] - sph.radii).min()
         assert low == pytest.approx(0.0, abs=1e-12)
     for seed in (0, 20009):
         plain.reset(seed=seed)

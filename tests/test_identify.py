@@ -219,6 +219,15 @@ def test_body_size_scaling_follows_dynamic_similarity():
         BodySize(0.0, 0.9)
     with pytest.raises(ValueError, match="leg_length"):
         BodySize(70.0, float("nan"))
+    import mujoco
+
+    from mtg_envs.assets_path import asset_path
+
+    hat = BodySize.of_model(mujoco.MjModel.from_xml_path(asset_path("hat2d.xml")))
+    assert hat.mass == pytest.approx(72.6, abs=1e-6)  # subject01's scaled model
+    assert 0.85 < hat.leg_length < 0.9  # femur 0.45 + tibia 0.43 m
+    with pytest.raises(ValueError, match="leg length"):
+        BodySize.of_model(mujoco.MjModel.from_xml_path(asset_path("pendulum.xml")))
 
 
 def test_subject01_parameters_fitted_outside_the_cycle_track_it(subject01):

@@ -30,18 +30,13 @@ def mean_square(x: np.ndarray) -> np.ndarray:
 def ground_lift(model, ref, spheres) -> np.ndarray:
     """Per reference frame, how far (m, >= 0) the reference pose must be raised for its
     lowest contact sphere to touch the floor (z = 0) instead of entering it; 0 where no
-    sphere is below the floor (a flight phase is not lowered)."""
-    import mujoco
+    sphere is below the floor (a flight phase is not lowered). The spheres' lowest points
+    come from :func:`~mtg_envs.contact.spheres.contact_function`, the contact's own."""
+    from ..contact.spheres import contact_function
 
-    data = mujoco.MjData(model)
-    lift = np.zeros(ref.n)
-    for k in range(ref.n):
-        data.qpos[:] = ref.q[k]
-        mujoco.mj_kinematics(model, data)
-        low = min(data.xpos[b][2] + data.xmat[b].reshape(3, 3)[2] @ c - r
-                  for b, c, r in zip(spheres.body_ids, spheres.centres, spheres.radii))
-        lift[k] = max(0.0, -float(low))
-    return lift
+    points = contact_function(model, spheres).map(ref.n)(ref.q.T, np.zeros_like(ref.q.T))[1]
+    lowest = np.asarray(points).reshape(3, spheres.n, ref.n, order="F")[2].min(axis=0)
+    return np.maximum(0.0, -lowest)
 
 
 class GaitTask:

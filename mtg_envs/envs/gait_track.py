@@ -51,10 +51,10 @@ from gymnasium import spaces, utils
 
 from ..assets_path import asset_path
 from ..checks import flag, interval, positive_int, real
+from ..contact.spheres import read_spheres
 from ..models.planar import JOINTS, PELVIS  # noqa: F401  (the HAT's coordinate names)
 from ..mtg import HAT2D, MTGOptions, MTGSet, load_table
 from .base import MTGMujocoEnv
-from ..contact.spheres import read_spheres
 from .gait_task import REWARD_TERMS, TERMINATIONS, GaitTask, ground_lift, mean_square
 from .reference import CyclicReference
 
@@ -112,10 +112,11 @@ class _GaitTrackEnv(MTGMujocoEnv):
             ``trial`` is then used whole) and truncates the episode at its end.
         reset_on_ground: raise each reset's pose (pelvis_ty, before the noise) by as much
             as the reference pose at that frame puts its lowest contact sphere into the
-            floor, so that a reset stands on the floor (default False: the measured pose,
-            whose lowest sphere is 1.0-2.5 cm below the floor at every frame of
-            subject01's cycle, and whose swing toe is 0.2-0.6 cm into it at 32-37 % of
-            the cycle: a reset there trips).
+            floor, so that a reset stands on the floor and settles onto it (default
+            False: the measured pose, whose lowest sphere is 1.0-2.5 cm below the floor
+            at every frame of subject01's cycle, the spheres being placed 12-14 mm low to
+            carry body weight, so that its swing toe is 0.2-0.6 cm into the floor at
+            32-37 % of the cycle: a reset there trips).
         contact: ``"smooth"`` (default): the heel and toe spheres' smooth contact law,
             the one the optimal control uses (:mod:`mtg_envs.contact`); ``"mujoco"``:
             MuJoCo's soft contact between the spheres and the floor (the -v0 envs'

@@ -156,3 +156,41 @@ def test_multi_start_keeps_the_lowest_cost_and_lists_every_start(tmp_path):
     assert written["start"] == best["start"]
     assert written["mean_q_rmse_deg"] == pytest.approx(best["mean_q_rmse_deg"])
     assert written["iterations"] == best["iterations"]
+
+
+def test_a_half_cycle_mirrored_into_a_symmetric_measured_cycle_compares_at_zero(td_model):
+    """against_measured's mirror, heel-strike alignment and time normalisation agree: a
+    measured cycle that is the prediction's own full cycle (mirrored, started at its right
+    heel strike, a third into the half cycle) compares at zero."""
+    from types import SimpleNamespace
+
+    from mtg_envs.data import subject01_trial
+
+    meas = predictive.measured_cycle(subject01_trial(), td_model)
+    names, tx, n = list(meas.names), meas.tx, 31
+    t_half = np.linspace(0.0, 0.6, n)
+    rng = np.random.default_rng(0)
+    q_half = np.cumsum(rng.normal(0, 0.01, (n, len(names))), axis=0)
+    perm = predictive.mirror_map(names)
+    q_half[-1] = q_half[0, perm]                      # the half cycle's symmetry
+    q_half[:, tx] = 1.1 * t_half
+    q_half[-1, tx] = 1.1 * 0.6
+    grf_half = np.zeros((n, 2, 3))
+    grf_half[:, 0, 2] = np.where((t_half > 0.2) & (t_half < 0.5), 700.0, 0.0)  # right stance
+    grf_half[:, 1, 2] = np.where(t_half > 0.1, 0.0, 300.0)    # left push-off
+    own = predictive.against_measured(meas, t_half, q_half, grf_half, ("calcn_r", "calcn_l"),
+                                      1.1, 20.0, 700.0)
+    # the same cycle as a "measurement": its own points, forces in OpenSim's axes
+    from mtg_envs.models.osim_to_mjcf import R_WORLD
+    loads = {b: SimpleNamespace(force=own["grf"][:, k] @ R_WORLD) for k, b in
+             enumerate(("calcn_r", "calcn_l"))}
+    synthetic = predictive.MeasuredCycle(tuple(names), tx, own["time"], own["q"], loads,
+                                         1.1, 0.0)
+    again = predictive.against_measured(synthetic, t_half, q_half, grf_half,
+                                        ("calcn_r", "calcn_l"), 1.1, 20.0, 700.0)
+    assert max(again["q_rmse_deg"].values()) < 1e-9
+    assert again["pelvis_tilt_rmse_deg"] < 1e-9
+    assert np.allclose(again["grf"], again["grf_measured"], atol=1e-9)
+    assert own["grf"][0, 0, 2] == 700.0 and own["time"][0] == 0.0  # rotated to the strike
+    # and the real measured cycle is not: the comparison can fail
+    assert np.mean(list(own["q_rmse_deg"].values())) > 1.0

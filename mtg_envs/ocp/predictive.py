@@ -153,16 +153,10 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
                   mesh_intervals, scheme)
     mtg_params = load_table(mtg_params)
     half = trial.half_cycle("calcn_r")
-    cycle = trial.gait_cycle("calcn_r")
-    v_belt = belt_speed(cycle, model)
-    measured = in_model_coordinates(cycle.in_belt_frame(v_belt), model)
-    names = [model.joint(j).name for j in range(model.njnt)]
-    tx = names.index("pelvis_tx")
-    cols = dof_order(measured, model)
-    q_meas = measured.q[:, cols]
-    t_meas = measured.time - measured.time[0]
+    meas = measured_cycle(trial, model)
+    names, tx, q_meas, v_belt = meas.names, meas.tx, meas.q, meas.belt_speed
     if speed is None:
-        speed = float((q_meas[-1, tx] - q_meas[0, tx]) / t_meas[-1])
+        speed = meas.speed
         check_request(model, kind, speed, duration_bounds, mesh_intervals, scheme)
 
     # the guess: the contact tracking of the half cycle (TD, or MTG warm-started by TD)
@@ -242,41 +236,92 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
     problem.u_guess = lambda s: at(start.u, s)
     sol = solve(problem, scheme=scheme, **solver_kwargs)
 
-    # the full cycle: the half and its mirror, pelvis_tx moved on
-    t_half, xq = sol.t, sol.x[:, :nq]
-    grf_half = sol.extra["grf"].reshape(len(t_half), len(data.bodies), 3)
-    feet = tuple(data.bodies)
-    foot_perm = mirror_map(list(feet))
-    q2 = xq[1:, perm].copy()
-    q2[:, tx] += speed * sol.T
-    time = np.r_[t_half, t_half[1:] + sol.T]
-    q_full = np.vstack([xq, q2])
-    grf_full = np.concatenate([grf_half, grf_half[1:, foot_perm]], axis=0)
-    # the cycle is periodic: start it at the predicted right heel strike, as the measured
-    time, q_full, grf_full = _from_heel_strike(time, q_full, grf_full, tx, speed * 2 * sol.T,
-                                               half.threshold)
-    phase = time / time[-1]
-    q_ref = np.column_stack([np.interp(phase, t_meas / t_meas[-1], q_meas[:, i])
-                             for i in range(nq)])
-    grf_ref = np.stack([np.column_stack([np.interp(phase, t_meas / t_meas[-1],
-                                                   measured.loads[b].force[:, c])
-                                         for c in (0, 1, 2)]) for b in feet], axis=1)
-    from ..models.osim_to_mjcf import R_WORLD
-    grf_ref = grf_ref @ R_WORLD.T  # OpenSim's axes to the model's
-    err = np.degrees(np.sqrt(np.mean((q_full - q_ref) ** 2, axis=0)))
-    bw = body_weight(model)
+    grf_half = sol.extra["grf"].reshape(len(sol.t), len(data.bodies), 3)
+    cmp = against_measured(meas, sol.t, sol.x[:, :nq], grf_half, tuple(data.bodies), speed,
+                           half.threshold, body_weight(model))
     return PredictionResult(
         model=kind, success=sol.success, status=sol.status, iterations=sol.iterations,
         setup_s=sol.setup_s, solve_s=sol.solve_s, speed=float(speed),
         stride_duration_s=2 * sol.T, stride_length_m=2 * speed * sol.T,
-        q_rmse_deg={j: float(err[names.index(j)]) for j in TABLE_JOINTS},
-        pelvis_tilt_rmse_deg=float(err[names.index("pelvis_tilt")]),
-        vgrf_peaks_bw={"predicted": _vgrf_peaks(phase, grf_full[:, 0, 2], bw),
-                       "measured": _vgrf_peaks(phase, grf_ref[:, 0, 2], bw)},
-        measured_stride_duration_s=float(t_meas[-1]), time=time, q=q_full, grf=grf_full,
-        q_measured=q_ref, grf_measured=grf_ref, coordinate_names=tuple(names), feet=feet,
+        measured_stride_duration_s=meas.duration, coordinate_names=tuple(names), **cmp,
         extra={"guess_tracking_deg": tracking_deg, "half_cycle_s": sol.T,
-               "cost": sol.cost, "solution": sol, "body_weight": bw})
+               "cost": sol.cost, "solution": sol, "body_weight": body_weight(model)})
+
+
+@dataclass(frozen=True)
+class MeasuredCycle:
+    """A trial's right gait cycle in the model's coordinates and the belt's frame.
+
+    ``q`` (frames, nq; model order), ``t`` (s from the heel strike), ``speed`` (m/s over
+    the belt), ``loads`` (the trial's GRF per foot body, OpenSim axes).
+    """
+
+    names: tuple
+    tx: int
+    t: np.ndarray
+    q: np.ndarray
+    loads: dict
+    speed: float
+    belt_speed: float
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+
+def measured_cycle(trial, model: mujoco.MjModel) -> MeasuredCycle:
+    """``trial``'s first right gait cycle, what every prediction is compared with."""
+    cycle = trial.gait_cycle("calcn_r")
+    v_belt = belt_speed(cycle, model)
+    measured = in_model_coordinates(cycle.in_belt_frame(v_belt), model)
+    names = tuple(model.joint(j).name for j in range(model.njnt))
+    tx = names.index("pelvis_tx")
+    q = measured.q[:, dof_order(measured, model)]
+    t = measured.time - measured.time[0]
+    return MeasuredCycle(names, tx, t, q, measured.loads,
+                         float((q[-1, tx] - q[0, tx]) / t[-1]), float(v_belt))
+
+
+def against_measured(meas: MeasuredCycle, t_half, q_half, grf_half, feet, speed, threshold,
+                     body_weight) -> dict:
+    """A predicted half cycle, mirrored into a full one, against the measured cycle.
+
+    ``t_half`` (s from 0), ``q_half`` (points, nq; model order), ``grf_half`` (points,
+    feet, 3; N, model axes) of a half cycle whose end is its start with the sides
+    exchanged and ``pelvis_tx`` moved on by ``speed`` times its duration. The full cycle is
+    started at its right heel strike (vertical GRF above ``threshold`` N) and compared,
+    time-normalised, with ``meas``. Returns :class:`PredictionResult`'s fields ``time``,
+    ``q``, ``grf``, ``q_measured``, ``grf_measured``, ``q_rmse_deg``,
+    ``pelvis_tilt_rmse_deg``, ``vgrf_peaks_bw``, ``feet``. The same code judges our
+    predictions and the anchors' (``baselines/moco_predictive.py``).
+    """
+    names, tx = list(meas.names), meas.tx
+    T = float(t_half[-1] - t_half[0])
+    t_half = np.asarray(t_half, float) - t_half[0]
+    perm, foot_perm = mirror_map(names), mirror_map(list(feet))
+    q2 = q_half[1:, perm].copy()
+    q2[:, tx] += speed * T
+    time = np.r_[t_half, t_half[1:] + T]
+    q_full = np.vstack([q_half, q2])
+    grf_full = np.concatenate([grf_half, grf_half[1:, foot_perm]], axis=0)
+    # the cycle is periodic: start it at the predicted right heel strike, as the measured
+    time, q_full, grf_full = _from_heel_strike(time, q_full, grf_full, tx, speed * 2 * T,
+                                               threshold)
+    phase = time / time[-1]
+    s_meas = meas.t / meas.t[-1]
+    q_ref = np.column_stack([np.interp(phase, s_meas, meas.q[:, i])
+                             for i in range(len(names))])
+    grf_ref = np.stack([np.column_stack([np.interp(phase, s_meas, meas.loads[b].force[:, c])
+                                         for c in (0, 1, 2)]) for b in feet], axis=1)
+    from ..models.osim_to_mjcf import R_WORLD
+    grf_ref = grf_ref @ R_WORLD.T  # OpenSim's axes to the model's
+    err = np.degrees(np.sqrt(np.mean((q_full - q_ref) ** 2, axis=0)))
+    return {"time": time, "q": q_full, "grf": grf_full, "q_measured": q_ref,
+            "grf_measured": grf_ref, "feet": tuple(feet),
+            "q_rmse_deg": {j: float(err[names.index(j)]) for j in TABLE_JOINTS},
+            "pelvis_tilt_rmse_deg": float(err[names.index("pelvis_tilt")]),
+            "vgrf_peaks_bw": {"predicted": _vgrf_peaks(phase, grf_full[:, 0, 2], body_weight),
+                              "measured": _vgrf_peaks(phase, grf_ref[:, 0, 2], body_weight)}}
 
 
 def _vgrf_peaks(phase, fz, body_weight):

@@ -31,7 +31,7 @@ def test_bench_prints_ratios(capsys, subject01):
     assert json.loads(line) == json.loads(json.dumps(figures))
     assert figures["ratio_to_reference"]["Walker2d-v5"] == 1.0
     assert figures["mtg_call_us"]["native"] > 0 and figures["raw_mj_step_per_second_hat2d"] > 0
-    assert "mtg_envs/PendulumMTG-v1 (plugin)" in figures["steps_per_second"]
+    assert "mtg_envs/PendulumMTG-v1 (Python MTG, compiled)" in figures["steps_per_second"]
     assert figures["vector_ratio_to_reference"]["Walker2d-v5 x2 sync"] == 1.0
     assert figures["vector_reference"]["mtg_envs/PendulumMTG-v1 x2 batch"] == \
         "mtg_envs/PendulumMTG-v1 x2 sync"  # like with like, not against Walker2d

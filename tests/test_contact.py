@@ -114,11 +114,17 @@ def test_a_fresh_build_of_the_compiled_contact_passes_its_check(tmp_path, monkey
         np.testing.assert_allclose(d_native.ctrl, d_vm.ctrl, rtol=1e-12, atol=1e-9)
 
 
-@pytest.mark.parametrize("env_id", ["mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1"])
-def test_env_and_casadi_dynamics_agree_on_contact_forces_and_accelerations(subject01, env_id):
-    env = gym.make(env_id, contact="smooth").unwrapped
+@pytest.mark.parametrize("env_id, backend", [("mtg_envs/GaitTrackTorque-v1", "python"),
+                                             ("mtg_envs/GaitTrackMTG-v1", "python"),
+                                             ("mtg_envs/GaitTrackTorque-v1", "plugin")])
+def test_env_and_casadi_dynamics_agree_on_contact_forces_and_accelerations(subject01, env_id,
+                                                                            backend):
+    """The env's smooth contact, applied from Python or by the mtg_envs.contact plugin
+    inside mj_step, gives the CasADi dynamics' forces and accelerations."""
+    env = gym.make(env_id, contact="smooth", contact_backend=backend).unwrapped
+    assert env.contact_backend == backend
     m, d = env.model, env.data
-    sph = env.contact.spheres
+    sph = read_spheres(m)
     fun = contact_function(m, sph)
     ID = inverse_dynamics(m, sph.body_names)
     rng = np.random.default_rng(0)
@@ -126,11 +132,13 @@ def test_env_and_casadi_dynamics_agree_on_contact_forces_and_accelerations(subje
     for q, v in _random_states(m, rng, 100):
         d.qpos[:], d.qvel[:] = q, v
         d.ctrl[:] = 0
-        env.contact.apply()
+        if backend == "python":
+            env.contact.apply()
         mujoco.mj_forward(m, d)
         assert d.ncon == 0 and d.nefc == 0  # only the smooth contact touches the floor
         F, Pt, _ = (np.asarray(x) for x in fun(q, v))
-        np.testing.assert_allclose(env.contact.force, F.T, rtol=1e-12, atol=1e-9)
+        if backend == "python":
+            np.testing.assert_allclose(env.contact.force, F.T, rtol=1e-12, atol=1e-9)
         loaded += int((F[2] > 10).sum())
         # MuJoCo's generalised contact forces are J^T F at the same points
         jac, JtF = np.zeros((3, m.nv)), np.zeros(m.nv)
@@ -203,14 +211,16 @@ def test_smooth_contact_converges_at_the_default_timestep(subject01):
     assert result.rms_error(fine).max() < result.rms_error(coarse).max() / 2.5, table
 
 
-def test_the_contact_tracking_optimum_obeys_the_envs_dynamics(subject01):
+@pytest.mark.parametrize("backend", ["python", "plugin"])
+def test_the_contact_tracking_optimum_obeys_the_envs_dynamics(subject01, backend):
     """The OCP with grf='contact' and the env with contact='smooth' are one problem: at
     every point of the optimum, the env's accelerations under the optimum's torques are the
     optimum's (measured on the full cycle: 3e-8 relative, IPOPT's tolerance)."""
     from mtg_envs.data import subject01_trial
     from mtg_envs.ocp.tracking import track
 
-    env = gym.make("mtg_envs/GaitTrackTorque-v1").unwrapped  # contact="smooth", the default
+    env = gym.make("mtg_envs/GaitTrackTorque-v1",  # contact="smooth", the default
+                   contact_backend=backend).unwrapped
     m, d = env.model, env.data
     res = track(subject01_trial().gait_cycle("calcn_r", fraction=0.8), m, "TD", grf="contact")
     assert res.success and res.grf_rmse_bw is not None
@@ -221,7 +231,8 @@ def test_the_contact_tracking_optimum_obeys_the_envs_dynamics(subject01):
         d.qpos[:], d.qvel[:] = res.solution.x[i, :nv], res.solution.x[i, nv:2 * nv]
         d.ctrl[:] = 0
         d.ctrl[motors] = res.tau[i]
-        env.contact.apply()
+        if backend == "python":
+            env.contact.apply()
         mujoco.mj_forward(m, d)
         qdd = res.solution.u[i, :nv]
         assert np.abs(d.qacc - qdd).max() < 1e-6 * max(1.0, np.abs(qdd).max())

@@ -89,7 +89,7 @@ def test_same_trajectory_with_activation_dynamics():
 ], ids=["pendulum", "gait-smooth-contact", "gait-mujoco-contact"])
 def test_env_with_the_plugin_plays_the_same_episode(subject01, env_id, kwargs):
     runs = []
-    for backend in ("auto", "plugin"):
+    for backend in ("native", "plugin"):  # the Python MTGs (compiled), the plugin
         env = gym.make(env_id, mtg_backend=backend, **kwargs)
         obs, _ = env.reset(seed=3)
         rng = np.random.default_rng(0)

@@ -37,7 +37,7 @@ def _worst(result):
 @pytest.mark.parametrize("contact, rms_limit, peak_limit", [(False, 0.25, 1.3),
                                                             (True, 1.0, 1.4)],
                          ids=["free-floating", "contact-gravity"])
-@pytest.mark.parametrize("backend", ["auto", "plugin"])
+@pytest.mark.parametrize("backend", ["native", "plugin"])
 def test_gait_mtg_converges_at_the_default_timestep(subject01, contact, rms_limit,
                                                     peak_limit, backend):
     """Also with the MuJoCo plugin (``mtg_backend="plugin"``): the same scheme in C."""

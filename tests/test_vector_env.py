@@ -82,7 +82,7 @@ def test_a_diverged_simulation_ends_alone_as_in_the_single_env(env_id):
 
 def test_bad_use_is_refused():
     with pytest.raises(ValueError, match="plugins only"):
-        gym.make_vec("mtg_envs/GaitTrackMTG-v1", num_envs=2, mtg_backend="auto")
+        gym.make_vec("mtg_envs/GaitTrackMTG-v1", num_envs=2, mtg_backend="native")
     venv = gym.make_vec("mtg_envs/GaitTrackMTG-v1", num_envs=2)
     with pytest.raises(RuntimeError, match="before reset"):
         venv.step(venv.action_space.sample())

@@ -150,6 +150,12 @@ def _run(env_id, xml_file, timestep, env_dt, steps, contact, gravity, seed, phas
     with tempfile.TemporaryDirectory() as tmp:
         path = mjcf_with_timestep(xml_file, timestep, tmp)
         env = gym.make(env_id, xml_file=path, frame_skip=frame_skip, **env_kwargs).unwrapped
+        if not contact and getattr(env, "contact_backend", None) == "plugin":
+            # the smooth contact is switched off below on the Python side (the plugin's
+            # would act inside mj_step): the same law, computed there
+            env.close()
+            env = gym.make(env_id, xml_file=path, frame_skip=frame_skip,
+                           **{**env_kwargs, "contact_backend": "python"}).unwrapped
     try:
         if not contact:  # MuJoCo's contact, and the smooth contact's actuators (ctrl 0)
             env.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)

@@ -48,11 +48,26 @@ def _headless_gl(render_mode) -> None:
 
 #: The MTG evaluators (``mtg_backend=``).
 MTG_BACKENDS = ("auto", "native", "numpy", "plugin")
+CONTACT_BACKENDS = ("auto", "plugin", "python")
 
 #: MuJoCo's warnings of a diverged state (it then resets the data to the reference pose).
 _INSTABILITY_WARNINGS = [int(mujoco.mjtWarning.mjWARN_BADQPOS),
                          int(mujoco.mjtWarning.mjWARN_BADQVEL),
                          int(mujoco.mjtWarning.mjWARN_BADQACC)]
+
+
+def _resolve_auto(mtg, contact, mtg_default, contact_default):
+    """The ``"auto"`` backends made concrete: the plugins where they build (asked only
+    when the model uses them), else the Python side."""
+    if "auto" in (mtg, contact):
+        from ..plugin.build import available
+
+        plugin = available()
+        if mtg == "auto":
+            mtg_default = "plugin" if plugin else "auto"  # MTGActuation: native, else numpy
+        if contact == "auto":
+            contact_default = "plugin" if plugin else "python"
+    return mtg_default, contact_default
 
 
 class MTGMujocoEnv(MujocoEnv):
@@ -66,16 +81,21 @@ class MTGMujocoEnv(MujocoEnv):
         mtg_options: passive element / damping / fV smoothing switches.
         activation_dynamics: if True, the MTG part of the action is an excitation that
             drives the activations through :func:`~mtg_envs.mtg.activation_rate`.
-        mtg_backend: MTG evaluator: ``"auto"``, ``"native"`` or ``"numpy"``
-            (:class:`~mtg_envs.actuation.MTGActuation`, called before every physics step),
-            or ``"plugin"``: the MJCF's MTG motors replaced by the ``mtg_envs.mtg`` MuJoCo
-            actuator plugin (:mod:`mtg_envs.plugin`), computed inside ``mj_step``.
+        mtg_backend: MTG evaluator: ``"plugin"``: the MJCF's MTG motors replaced by the
+            ``mtg_envs.mtg`` MuJoCo actuator plugin (:mod:`mtg_envs.plugin`), computed
+            inside ``mj_step``; ``"native"`` (compiled CasADi C) or ``"numpy"``:
+            :class:`~mtg_envs.actuation.MTGActuation`, called from Python before every
+            physics step; ``"auto"`` (default): the plugin where it builds
+            (:func:`mtg_envs.plugin.build.available`), else ``"native"`` where a C compiler
+            works, else ``"numpy"``. All give the same torques (tested to 1e-9 N m); the
+            plugin is the fastest (``mtg-envs bench``).
         contact: ``None`` (the model's geoms as MuJoCo sees them), ``"smooth"`` or
             ``"mujoco"`` (see the module docstring; models with contact spheres).
-        contact_backend: how the smooth contact is applied: ``"auto"``
-            (:class:`~mtg_envs.contact.ContactActuation` before every physics step) or
-            ``"plugin"`` (the ``mtg_envs.contact`` MuJoCo plugin, inside ``mj_step``);
-            default ``"plugin"`` with ``mtg_backend="plugin"``, else ``"auto"``.
+        contact_backend: how the smooth contact is applied: ``"plugin"`` (the
+            ``mtg_envs.contact`` MuJoCo plugin, inside ``mj_step``) or ``"python"``
+            (:class:`~mtg_envs.contact.ContactActuation` before every physics step);
+            ``"auto"``: the plugin where it builds, else ``"python"``. Default: ``"auto"``,
+            or ``"python"`` where ``mtg_backend`` asks for the Python MTGs.
         mtg_implicit: integrate the MTGs' velocity dependence implicitly (default; see
             :mod:`mtg_envs.actuation`); ``False`` holds each MTG torque over the physics
             step (explicit: unstable at 2 ms with Table 3's MTGs, for comparisons only).
@@ -97,11 +117,18 @@ class MTGMujocoEnv(MujocoEnv):
         if mtg_backend not in MTG_BACKENDS:
             raise ValueError(f"mtg_backend must be one of {MTG_BACKENDS}, got {mtg_backend!r}")
         if contact_backend is None:
-            contact_backend = "plugin" if mtg_backend == "plugin" else "auto"
-        if contact_backend not in ("auto", "plugin"):
-            raise ValueError(f"contact_backend must be 'auto' or 'plugin', got "
+            contact_backend = "python" if mtg_backend in ("native", "numpy") else "auto"
+        if contact_backend not in CONTACT_BACKENDS:
+            raise ValueError(f"contact_backend must be one of {CONTACT_BACKENDS}, got "
                              f"{contact_backend!r}")
+        mtg_backend, contact_backend = _resolve_auto(
+            mtg_backend if mtgs is not None else None,
+            contact_backend if contact == "smooth" else None, mtg_backend, contact_backend)
         self._mtgs = mtgs
+        #: the ground the model stands on (``None``, ``"smooth"``, ``"mujoco"``) and, for
+        #: the smooth one, where it is computed (``"plugin"`` or ``"python"``)
+        self.contact_model = contact
+        self.contact_backend = contact_backend if contact == "smooth" else None
         self._plugin = None
         self._contact_plugin = contact == "smooth" and contact_backend == "plugin"
         if (mtgs is not None and mtg_backend == "plugin") or self._contact_plugin:

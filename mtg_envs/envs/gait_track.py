@@ -408,8 +408,9 @@ class GaitTrackMTGEnv(_GaitTrackEnv, utils.EzPickle):
     Extra keyword arguments: ``activation_dynamics`` (default True), ``passive``,
     ``damping``, ``smooth_fv`` (:class:`~mtg_envs.mtg.MTGOptions`), ``mtg_params``
     (an MTGSet, a bundled table's name or a table file's path; default
-    :data:`~mtg_envs.mtg.HAT2D`, thesis Table 3), ``mtg_backend`` (``"auto"``,
-    ``"native"``, ``"numpy"``), ``mtg_implicit`` (default True: the MTGs' velocity
+    :data:`~mtg_envs.mtg.HAT2D`, thesis Table 3), ``mtg_backend`` (``"auto"``: the MuJoCo
+    plugin where it builds, else the Python MTGs; ``"plugin"``, ``"native"``, ``"numpy"``:
+    :class:`~mtg_envs.envs.base.MTGMujocoEnv`), ``mtg_implicit`` (default True: the MTGs' velocity
     dependence integrated implicitly, :mod:`mtg_envs.actuation`), ``initial_activation``
     (``"zero"``, the default: every reset starts with the MTGs off; ``"reference"``: with
     the activations that give the reference's torques on the reference state at the reset's

@@ -44,7 +44,7 @@ class GaitVectorEnv(BatchedVectorEnv):
     def __init__(self, num_envs: int = 1, max_episode_steps: int = 1000,
                  nthread: int | None = None, **kwargs):
         for key, plugin in (("mtg_backend", "plugin"), ("contact_backend", "plugin")):
-            if kwargs.setdefault(key, plugin) != plugin:
+            if kwargs.setdefault(key, plugin) not in (plugin, "auto"):
                 raise ValueError(f"the vector env runs the MuJoCo plugins only: {key} must "
                                  f"be 'plugin', got {kwargs[key]!r} (use "
                                  "vectorization_mode='sync' for the Python backends)")

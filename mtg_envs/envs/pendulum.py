@@ -286,7 +286,8 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
             the pendulum's parameter set has no passive element.
         mtg_params: the MTG table (an MTGSet, a bundled name or a table file's path);
             default :data:`mtg_envs.mtg.PENDULUM`.
-        mtg_backend: ``"auto"`` (compiled when a C compiler works), ``"native"``, ``"numpy"``.
+        mtg_backend: ``"auto"`` (the MuJoCo plugin where it builds, else compiled CasADi
+            C where a C compiler works, else numpy), ``"plugin"``, ``"native"``, ``"numpy"``.
         mtg_implicit: implicit integration of the MTGs' velocity dependence (default True;
             :mod:`mtg_envs.actuation`).
 

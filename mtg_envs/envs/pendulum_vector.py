@@ -46,7 +46,7 @@ class PendulumVectorEnv(BatchedVectorEnv):
             raise ValueError("the vector env does not render: use vectorization_mode='sync' "
                              "for render_mode")
         if self.env_class.model_kind == "MTG" and kwargs.setdefault(
-                "mtg_backend", "plugin") != "plugin":
+                "mtg_backend", "plugin") not in ("plugin", "auto"):
             raise ValueError("the vector env runs the MTG plugin only: mtg_backend must be "
                              f"'plugin', got {kwargs['mtg_backend']!r} (use "
                              "vectorization_mode='sync' for the Python backends)")

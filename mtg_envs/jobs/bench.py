@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 REFERENCE = "Walker2d-v5"
-#: Envs timed one by one (plus the plugin and numpy variants of the MTG envs).
+#: Envs timed one by one (plus the Python-backend variants of the MTG and contact envs).
 ENV_IDS = ("Walker2d-v5", "InvertedPendulum-v5", "mtg_envs/PendulumTorque-v1",
            "mtg_envs/PendulumMTG-v1", "mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1")
 
@@ -101,16 +101,18 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
     """
     import mtg_envs  # noqa: F401  (registers the environments)
 
+    # the envs as made (MTGs and the smooth contact in the MuJoCo plugins where they
+    # build), and the Python backends beside them
     cases = [(env_id, env_id, {}) for env_id in env_ids]
+    for env_id in ("mtg_envs/PendulumMTG-v1", "mtg_envs/GaitTrackMTG-v1"):
+        if env_id in env_ids:
+            cases.append((f"{env_id} (Python MTG, compiled)", env_id, {"mtg_backend": "native"}))
     if "mtg_envs/GaitTrackMTG-v1" in env_ids:
         cases.append(("mtg_envs/GaitTrackMTG-v1 (numpy MTG)", "mtg_envs/GaitTrackMTG-v1",
                       {"mtg_backend": "numpy"}))
-    for env_id in ("mtg_envs/PendulumMTG-v1", "mtg_envs/GaitTrackMTG-v1"):
-        if env_id in env_ids:  # MTGs (and the smooth contact) as MuJoCo plugins
-            cases.append((f"{env_id} (plugin)", env_id, {"mtg_backend": "plugin"}))
     if "mtg_envs/GaitTrackTorque-v1" in env_ids:
-        cases.append(("mtg_envs/GaitTrackTorque-v1 (plugin contact)",
-                      "mtg_envs/GaitTrackTorque-v1", {"contact_backend": "plugin"}))
+        cases.append(("mtg_envs/GaitTrackTorque-v1 (Python contact)",
+                      "mtg_envs/GaitTrackTorque-v1", {"contact_backend": "python"}))
     rates = {}
     for r in range(rounds):
         for label, env_id, kwargs in cases:
@@ -128,7 +130,7 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
                    {}, walker),
                   (f"mtg_envs/GaitTrackTorque-v1 x{vector_envs} batch",
                    "mtg_envs/GaitTrackTorque-v1", {}, walker),
-                  # the pendulum's batch against its own SyncVectorEnv (Python MTGs)
+                  # the pendulum's batch against its own SyncVectorEnv of single envs
                   (pendulum, "mtg_envs/PendulumMTG-v1", sync, pendulum),
                   (f"mtg_envs/PendulumMTG-v1 x{vector_envs} batch", "mtg_envs/PendulumMTG-v1", {},
                    pendulum)]

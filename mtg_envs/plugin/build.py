@@ -151,6 +151,31 @@ def load() -> str:
     return lib
 
 
+_AVAILABLE = None
+
+
+def available() -> bool:
+    """Whether the plugins work in this process: built (or cached) and registered. Where
+    they cannot be built (no C compiler, no MuJoCo headers, a build that fails its check),
+    False, with one warning saying why; the envs' ``"auto"`` backends then use the Python
+    MTGs and contact (the same equations and values, slower). Asked once per process."""
+    global _AVAILABLE
+    if _AVAILABLE is None:
+        import warnings
+
+        from ..native import NativeUnavailable
+
+        try:
+            load()
+            _AVAILABLE = True
+        except (NativeUnavailable, RuntimeError, OSError) as e:
+            warnings.warn(f"the mtg_envs MuJoCo plugins cannot be built here ({e}); the envs "
+                          "use the Python MTGs and contact instead (the same values, slower)",
+                          RuntimeWarning, stacklevel=2)
+            _AVAILABLE = False
+    return _AVAILABLE
+
+
 def load_cached() -> str | None:
     """Register the plugin if its library is built already (no CasADi, no compiler);
     the ``mujoco.plugins`` entry point. Returns the path, or None if not built yet."""

@@ -44,7 +44,7 @@ def tracking_ocp(env, kind: str | None = None, periodic: bool = False,
 
 def ocp_grf(env) -> str:
     """The ``grf`` of a gait env's tracking OCP: ``"contact"`` beside the smooth contact."""
-    return "prescribed" if env.unwrapped.contact is None else "contact"
+    return "contact" if env.unwrapped.contact_model == "smooth" else "prescribed"
 
 
 def ocp_mtg_table(env):

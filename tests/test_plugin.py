@@ -212,3 +212,49 @@ def test_cli_without_a_compiler_is_one_line(tmp_path):
     assert proc.returncode != 0
     assert proc.stderr.strip().splitlines() == [proc.stderr.strip()]
     assert proc.stderr.startswith("mtg-envs: the MTG plugin cannot be built: no C compiler")
+
+
+@pytest.mark.parametrize("env_id", ["mtg_envs/PendulumMTG-v1", "mtg_envs/GaitTrackTorque-v1"])
+def test_where_the_plugins_cannot_be_built_the_envs_warn_once_and_use_python(
+        subject01, monkeypatch, env_id):
+    """The default backends are the plugins where they build; a machine where the build
+    fails (here: as without a C compiler) gets one warning and the Python actuation, and the
+    same episode."""
+    from mtg_envs.native import NativeUnavailable
+    from mtg_envs.plugin import build
+
+    def run(env):
+        obs, _ = env.reset(seed=1)
+        rng = np.random.default_rng(1)
+        out = [obs]
+        low, high = env.action_space.low, env.action_space.high
+        for _ in range(20):
+            obs, reward, terminated, truncated, _ = env.step(
+                rng.uniform(low, high).astype(np.float32))
+            out.append(np.append(obs, reward))
+            if terminated or truncated:
+                break
+        env.close()
+        return np.concatenate([np.ravel(o) for o in out])
+
+    monkeypatch.setattr(build, "_AVAILABLE", None)
+    default = gym.make(env_id)
+    assert (default.unwrapped.contact_backend == "plugin"
+            or getattr(default.unwrapped.actuation, "backend", None) == "plugin")
+    with_plugin = run(default)
+
+    def no_compiler():
+        raise NativeUnavailable("no C compiler found (set $CC)")
+
+    monkeypatch.setattr(build, "_AVAILABLE", None)
+    monkeypatch.setattr(build, "load", no_compiler)
+    with pytest.warns(RuntimeWarning, match="cannot be built here .*no C compiler"):
+        fallback = gym.make(env_id)
+    base = fallback.unwrapped
+    assert base.contact_backend in (None, "python")
+    assert base.actuation is None or base.actuation.backend != "plugin"  # MTGActuation
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # said once per process, not again
+        gym.make(env_id).close()
+    np.testing.assert_allclose(run(fallback), with_plugin, rtol=1e-9, atol=1e-9)

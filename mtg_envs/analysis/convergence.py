@@ -250,6 +250,9 @@ def linearisation_residual(env_id="mtg_envs/GaitTrackMTG-v1", steps=125, seed=0,
     gait = env_kinds(env_id)[0] == "gait"
     kwargs = {**GAIT_NO_TERMINATION, **(env_kwargs or {})} if gait else \
         dict(env_kwargs or {})
+    # the Python actuation exposes the step's torques and slopes (the plugin computes the
+    # same scheme inside mj_step: tests/test_plugin.py)
+    kwargs.setdefault("mtg_backend", "native")
     env = gym.make(env_id, **kwargs).unwrapped
     try:
         env.reset(seed=seed, options={"phase": phase} if gait else None)

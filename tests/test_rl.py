@@ -297,6 +297,46 @@ def test_imitation_tables_are_checked():
         parse_config({**base, "imitation": {"excitation_margin": 0.5}}, "x")
     with pytest.raises(ConfigError, match="excitation_margin is the TVLQR expert's"):
         parse_config({**base, "imitation": {"expert": "ocp", "excitation_margin": 0.1}}, "x")
+    with pytest.raises(ConfigError, match="bc_replay must be a non-negative integer"):
+        parse_config({**base, "imitation": {"bc_replay": 1.5}}, "x")
+    with pytest.raises(ConfigError, match=r"bc_replay_decay must be in \(0, 1\]"):
+        parse_config({**base, "imitation": {"bc_replay_decay": 0}}, "x")
+
+
+def test_bc_replay_pulls_the_actor_to_the_labels_after_each_rollout_not_while_frozen():
+    """The replay callback: after a rollout the policy's action mean is nearer the labels;
+    while the critic warms up (actor frozen) nothing moves."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from mtg_envs.rl.imitation import _actor_parameters, bc_replay
+
+    cfg = tiny(load_config("pendulum-mtg-goal-dagger-ppo"),
+               imitation={"expert": "ocp", "bc_replay": 20, "learning_rate": 1e-2})
+    import gymnasium as gym
+    env = gym.make("mtg_envs/PendulumTorque-v1")
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(500, env.observation_space.shape[0])).astype(np.float32)
+    Y = np.full((500, env.action_space.shape[0]), 0.7, np.float32)
+
+    def error():
+        with torch.no_grad():
+            return float(np.mean((model.policy.predict(X, deterministic=True)[0] - Y) ** 2))
+
+    assert bc_replay(model, cfg.replace(imitation={"expert": "ocp"}), [(X, Y)], 0) is None
+    cb = bc_replay(model, cfg, [(X, Y)], 0)
+    cb.init_callback(model)
+    before = error()
+    for p in _actor_parameters(model.policy):
+        p.requires_grad_(False)
+    cb.on_rollout_end()
+    assert error() == before
+    for p in _actor_parameters(model.policy):
+        p.requires_grad_(True)
+    cb.on_rollout_end()
+    assert error() < 0.5 * before
+    env.close()
 
 
 def test_dagger_fits_the_policy_to_the_expert_and_counts_its_steps(tmp_path, subject01):

@@ -27,11 +27,18 @@ the first ``critic_warmup`` env steps of it only the value function learns (the 
 parameters frozen, :func:`critic_warmup`): a fresh critic's advantages are noise, and
 PPO's first updates on them can undo the imitation (docs: rl).
 
+With ``bc_replay = k`` the labels stay after the imitation: after each of PPO's rollouts
+the actor takes ``k`` minibatch steps of behaviour cloning on them (multiplied by
+``bc_replay_decay`` per rollout; skipped while the critic warms up), besides PPO's own
+update: PPO may move the policy only as far as the labels let it (the behaviour-cloning
+term of Rajeswaran et al. 2018's DAPG, interleaved rather than added to PPO's loss).
+
 Keys: ``expert`` ("tvlqr"), ``trajectories`` (0), ``iterations`` (4), ``policy_iterations``
 (0), ``steps`` (env steps per iteration, 20000), ``beta`` (0.5), ``noise`` (0.0), ``epochs`` (20), ``batch_size``
 (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0), ``critic_warmup`` (env steps, 0: none),
 ``excitation_margin`` (``tvlqr`` on MTG envs with activation dynamics, 0.0: the
-nominal's excitations in ``[m, 1 - m]``, :meth:`~mtg_envs.control.CycleLQR.from_ocp`).
+nominal's excitations in ``[m, 1 - m]``, :meth:`~mtg_envs.control.CycleLQR.from_ocp`),
+``bc_replay`` (minibatches per rollout, 0: none), ``bc_replay_decay`` (1.0).
 The imitation's env steps count as training steps (the learning curve's x axis starts
 after them), and its wall time, every expert solve included, as the run's; the
 demonstrations' OCP solves are no env steps and are reported apart (``stats``).
@@ -46,7 +53,8 @@ import numpy as np
 DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "policy_iterations": 0,
             "steps": 20_000,
             "beta": 0.5, "noise": 0.0, "epochs": 20, "batch_size": 256, "learning_rate": 1e-3,
-            "log_std": -2.0, "critic_warmup": 0, "excitation_margin": 0.0}
+            "log_std": -2.0, "critic_warmup": 0, "excitation_margin": 0.0,
+            "bc_replay": 0, "bc_replay_decay": 1.0}
 #: Experts by name, and the env family each serves.
 EXPERTS = {"tvlqr": "gait", "ocp": "pendulum"}
 
@@ -65,9 +73,10 @@ def check(table: dict, where: str) -> None:
         raise ValueError(f"{where}: [imitation] trajectories (behaviour cloning on OCP "
                          "solutions) needs expert = \"ocp\"")
     for key in ("trajectories", "iterations", "policy_iterations", "steps", "epochs",
-                "batch_size", "critic_warmup"):
+                "batch_size", "critic_warmup", "bc_replay"):
         v = table.get(key, DEFAULTS[key])
-        low = 0 if key in ("critic_warmup", "trajectories", "policy_iterations") else 1
+        low = 0 if key in ("critic_warmup", "trajectories", "policy_iterations",
+                           "bc_replay") else 1
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise ValueError(f"{where}: [imitation] {key} must be a "
                              f"{'non-negative' if low == 0 else 'positive'} integer, got {v!r}")
@@ -80,6 +89,10 @@ def check(table: dict, where: str) -> None:
                          f"{margin!r}")
     if margin and expert != "tvlqr":
         raise ValueError(f"{where}: [imitation] excitation_margin is the TVLQR expert's")
+    decay = table.get("bc_replay_decay", DEFAULTS["bc_replay_decay"])
+    if isinstance(decay, bool) or not (isinstance(decay, (int, float)) and 0 < decay <= 1):
+        raise ValueError(f"{where}: [imitation] bc_replay_decay must be in (0, 1], got "
+                         f"{decay!r}")
     noise = table.get("noise", DEFAULTS["noise"])
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{where}: [imitation] noise must be a non-negative std, got "
@@ -159,9 +172,10 @@ def _demonstrations(expert, env, n, seed, to_agent, label, log):
     return np.concatenate(obs), np.concatenate(act)
 
 
-def pretrain(model, venv, config, seed: int, log=print) -> dict:
+def pretrain(model, venv, config, seed: int, log=print, labels: list | None = None) -> dict:
     """Behaviour cloning and DAgger on ``model``'s policy (see the module doc); returns
-    the statistics."""
+    the statistics. ``labels``: a list that receives ``(observations normalised as the
+    policy sees them, actions)`` of every label, for :func:`bc_replay`."""
     import torch
 
     from .envs import make_single_env
@@ -246,6 +260,10 @@ def pretrain(model, venv, config, seed: int, log=print) -> dict:
         policy.log_std.fill_(float(opts["log_std"]))
     if hasattr(venv, "obs_rms"):  # the policy was fitted on these statistics: keep them
         freeze_observation_statistics(venv)
+    if labels is not None and obs_all:
+        X = np.concatenate(obs_all)
+        labels.append((venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X,
+                       np.clip(np.concatenate(act_all).astype(np.float32), low, high)))
     env.close()
     stats.update({"steps": steps, "wall_s": time.perf_counter() - t0,
                   "expert": {k: float(v) for k, v in expert.stats.items()}})
@@ -302,6 +320,56 @@ def critic_warmup(model, config, start_steps: int):
     return Unfreeze()
 
 
+def bc_replay(model, config, labels, seed: int):
+    """A callback that keeps the policy near the imitation's labels during PPO (see the
+    module doc; None without ``bc_replay``)."""
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    opts = {**DEFAULTS, **config.imitation}
+    if not opts["bc_replay"] or not labels:
+        return None
+    policy = model.policy
+    X, Y = (torch.as_tensor(a, dtype=torch.float32) for a in labels[0])
+    params = (list(policy.features_extractor.parameters())
+              + list(policy.mlp_extractor.policy_net.parameters())
+              + list(policy.action_net.parameters()))
+    optim = torch.optim.Adam(params, lr=opts["learning_rate"])
+    rng = np.random.default_rng(seed + 7)
+    actor = _actor_parameters(policy)
+
+    class Replay(BaseCallback):
+        rollouts = 0
+
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_rollout_end(self) -> None:
+            if not actor[0].requires_grad:  # the critic's warm-up: the actor stays
+                return
+            n = int(round(opts["bc_replay"] * opts["bc_replay_decay"] ** self.rollouts))
+            self.rollouts += 1
+            policy.set_training_mode(True)
+            for _ in range(n):
+                _bc_step(policy, optim, X, Y,
+                         torch.as_tensor(rng.integers(0, len(X), opts["batch_size"])))
+            policy.set_training_mode(False)
+
+    return Replay()
+
+
+def _bc_step(policy, optim, X, Y, idx):
+    """One minibatch step of the action mean towards the labels ``Y[idx]``."""
+    import torch
+
+    latent = policy.mlp_extractor.forward_actor(policy.extract_features(
+        X[idx], policy.pi_features_extractor))
+    loss = torch.mean((policy.action_net(latent) - Y[idx]) ** 2)
+    optim.zero_grad()
+    loss.backward()
+    optim.step()
+
+
 def _fit(policy, optim, X, Y, epochs, batch_size, rng) -> float:
     """Fit the policy's action mean to ``Y`` on normalised observations ``X``."""
     import torch
@@ -313,13 +381,7 @@ def _fit(policy, optim, X, Y, epochs, batch_size, rng) -> float:
     for _ in range(epochs):
         order = torch.as_tensor(rng.permutation(n))
         for k in range(0, n, batch_size):
-            idx = order[k:k + batch_size]
-            latent = policy.mlp_extractor.forward_actor(policy.extract_features(
-                Xt[idx], policy.pi_features_extractor))
-            loss = torch.mean((policy.action_net(latent) - Yt[idx]) ** 2)
-            optim.zero_grad()
-            loss.backward()
-            optim.step()
+            _bc_step(policy, optim, Xt, Yt, order[k:k + batch_size])
     policy.set_training_mode(False)
     with torch.no_grad():
         latent = policy.mlp_extractor.forward_actor(policy.extract_features(

@@ -239,7 +239,8 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
     if config.imitation and not resume:  # DAgger from the expert: its steps count
         from .imitation import pretrain
 
-        info["imitation"] = pretrain(model, model.get_env(), config, seed)
+        labels = []
+        info["imitation"] = pretrain(model, model.get_env(), config, seed, labels=labels)
         start_steps = model.num_timesteps = int(info["imitation"]["steps"])
         wall_before = info["imitation"]["wall_s"]
         info["wall_s"], info["timesteps"] = wall_before, start_steps
@@ -255,9 +256,12 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
         callback.init_callback(model)
         callback.evaluate(start_steps)
         save_checkpoint(model, run_dir, start_steps)  # the imitated policy, before RL
-        unfreeze = critic_warmup(model, config, start_steps)
-        if unfreeze is not None:
-            callback = CallbackList([callback, unfreeze])
+        from .imitation import bc_replay
+
+        extra = [c for c in (critic_warmup(model, config, start_steps),
+                             bc_replay(model, config, labels, seed)) if c is not None]
+        if extra:
+            callback = CallbackList([callback, *extra])
     if progress_bar is None:
         progress_bar = sys.stdout.isatty()
     remaining = config.total_timesteps - start_steps

@@ -214,7 +214,7 @@ def test_cli_without_a_compiler_is_one_line(tmp_path):
     assert proc.stderr.startswith("mtg-envs: the MTG plugin cannot be built: no C compiler")
 
 
-@pytest.mark.parametrize("env_id", ["mtg_envs/PendulumMTG-v1", "mtg_envs/GaitTrackTorque-v1"])
+@pytest.mark.parametrize("env_id", ["mtg_envs/GaitTrackMTG-v1", "mtg_envs/GaitTrackTorque-v1"])
 def test_where_the_plugins_cannot_be_built_the_envs_warn_once_and_use_python(
         subject01, monkeypatch, env_id):
     """The default backends are the plugins where they build; a machine where the build
@@ -258,3 +258,13 @@ def test_where_the_plugins_cannot_be_built_the_envs_warn_once_and_use_python(
         warnings.simplefilter("error", RuntimeWarning)  # said once per process, not again
         gym.make(env_id).close()
     np.testing.assert_allclose(run(fallback), with_plugin, rtol=1e-9, atol=1e-9)
+
+
+def test_the_pendulum_keeps_the_python_mtgs_by_default():
+    """It steps faster so (MTGMujocoEnv.plugin_by_default); the plugin when asked."""
+    env = gym.make("mtg_envs/PendulumMTG-v1")
+    assert env.unwrapped.actuation.backend != "plugin"
+    env.close()
+    env = gym.make("mtg_envs/PendulumMTG-v1", mtg_backend="plugin")
+    assert env.unwrapped.actuation.backend == "plugin"
+    env.close()

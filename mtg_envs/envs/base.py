@@ -86,9 +86,9 @@ class MTGMujocoEnv(MujocoEnv):
             inside ``mj_step``; ``"native"`` (compiled CasADi C) or ``"numpy"``:
             :class:`~mtg_envs.actuation.MTGActuation`, called from Python before every
             physics step; ``"auto"`` (default): the plugin where it builds
-            (:func:`mtg_envs.plugin.build.available`), else ``"native"`` where a C compiler
-            works, else ``"numpy"``. All give the same torques (tested to 1e-9 N m); the
-            plugin is the fastest (``mtg-envs bench``).
+            (:func:`mtg_envs.plugin.build.available`) and the env measures faster with it
+            (:attr:`plugin_by_default`), else ``"native"`` where a C compiler works, else
+            ``"numpy"``. All give the same torques (tested to 1e-9 N m).
         contact: ``None`` (the model's geoms as MuJoCo sees them), ``"smooth"`` or
             ``"mujoco"`` (see the module docstring; models with contact spheres).
         contact_backend: how the smooth contact is applied: ``"plugin"`` (the
@@ -101,6 +101,11 @@ class MTGMujocoEnv(MujocoEnv):
             step (explicit: unstable at 2 ms with Table 3's MTGs, for comparisons only).
         **kwargs: forwarded to MujocoEnv (render_mode, width, height, camera_name, ...).
     """
+
+    #: Whether ``mtg_backend="auto"`` picks the MTG plugin: True where ``mtg-envs bench``
+    #: measures the env faster with it (the gait envs); the pendulum sets False (its one
+    #: MTG pair steps 0.84-0.88x as fast in the plugin as from Python, 2026-12-19).
+    plugin_by_default = True
 
     def __init__(self, xml_file, frame_skip, observation_space, *, mtgs: MTGSet | None = None,
                  mtg_options: MTGOptions = MTGOptions(), activation_dynamics: bool = False,
@@ -122,7 +127,7 @@ class MTGMujocoEnv(MujocoEnv):
             raise ValueError(f"contact_backend must be one of {CONTACT_BACKENDS}, got "
                              f"{contact_backend!r}")
         mtg_backend, contact_backend = _resolve_auto(
-            mtg_backend if mtgs is not None else None,
+            mtg_backend if mtgs is not None and self.plugin_by_default else None,
             contact_backend if contact == "smooth" else None, mtg_backend, contact_backend)
         self._mtgs = mtgs
         #: the ground the model stands on (``None``, ``"smooth"``, ``"mujoco"``) and, for

@@ -286,8 +286,9 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
             the pendulum's parameter set has no passive element.
         mtg_params: the MTG table (an MTGSet, a bundled name or a table file's path);
             default :data:`mtg_envs.mtg.PENDULUM`.
-        mtg_backend: ``"auto"`` (the MuJoCo plugin where it builds, else compiled CasADi
-            C where a C compiler works, else numpy), ``"plugin"``, ``"native"``, ``"numpy"``.
+        mtg_backend: ``"auto"`` (compiled CasADi C where a C compiler works, else numpy:
+            the pendulum steps faster so than in the plugin), ``"plugin"``, ``"native"``,
+            ``"numpy"``.
         mtg_implicit: implicit integration of the MTGs' velocity dependence (default True;
             :mod:`mtg_envs.actuation`).
 
@@ -296,6 +297,8 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
     ``reward_running`` and the step means (N m) of ``tau`` (net), ``tau_flexor``,
     ``tau_extensor`` and ``tau_reserve``.
     """
+
+    plugin_by_default = False  # measured slower in the plugin: MTGMujocoEnv.plugin_by_default
 
     model_kind = "MTG"
 

@@ -228,11 +228,9 @@ def _moco_child(spec_file, out_file):
     for n in forces["l"]:
         vl.append(n)
     loads = osim.createExternalLoadsTableForGait(processed, pred, vr, vl)
-    labels = list(loads.getColumnLabels())
     grf_half = {side: np.column_stack([np.asarray(loads.getDependentColumn(
         f"ground_force_{side}_v{a}").to_numpy()) for a in "xyz"]).tolist()
         for side in "rl"}
-    assert labels, "no GRF columns"
     full = osim.createPeriodicTrajectory(pred)
     full.write(os.path.join(spec["out_dir"], "moco_prediction.sto"))
     osim.STOFileAdapter.write(osim.createExternalLoadsTableForGait(processed, full, vr, vl),

@@ -42,7 +42,6 @@ import argparse
 import json
 import math
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -50,12 +49,12 @@ import time
 
 import numpy as np
 
-SIDE = re.compile(r"_(r|l)(?=/|$)")
-
-
 def other_side(path):
-    """``/jointset/hip_r/hip_flexion_r/value`` -> ``/jointset/hip_l/hip_flexion_l/value``."""
-    return SIDE.sub(lambda m: "_l" if m.group(1) == "r" else "_r", path)
+    """``/jointset/hip_r/hip_flexion_r/value`` -> ``/jointset/hip_l/hip_flexion_l/value``:
+    the library's side rule (the half-cycle mirror's) on each part of the path."""
+    from mtg_envs.data.trial import _other_side
+
+    return "/".join(_other_side(part) for part in path.split("/"))
 
 
 def _symmetry_goal(osim, model, controls):
@@ -323,12 +322,9 @@ def main():
         print(f"ours {label}: {r.status}, {r.iterations} it, solve {r.solve_s:.1f} s, end to "
               f"end {wall:.1f} s, {r.mean_q_rmse_deg:.2f} deg", flush=True)
 
-    # the bounds ours uses: the measured cycle's ranges widened, within the joint ranges
-    lo, hi = meas.q.min(0) - predictive.RANGE_MARGIN, meas.q.max(0) + predictive.RANGE_MARGIN
-    for j in range(td_model.njnt):
-        if td_model.jnt_limited[j]:
-            lo[j] = max(lo[j], td_model.jnt_range[j, 0])
-            hi[j] = min(hi[j], td_model.jnt_range[j, 1])
+    # the angle bounds ours uses (the measured cycle's ranges widened, within the joint
+    # ranges); the pelvis' travel and height below
+    lo, hi = predictive.angle_bounds(meas, td_model)
     tx, ty = names.index("pelvis_tx"), names.index("pelvis_ty")
     t0, t1 = float(half.time[0]), float(half.time[-1])
     d_lo, d_hi = predictive.DURATION_BOUNDS

@@ -438,3 +438,15 @@ def run_steps_per_cycle(run):
         return env.unwrapped.steps_per_cycle
     finally:
         env.close()
+
+
+def test_a_run_with_bc_replay_is_not_resumed_without_its_labels(tmp_path):
+    """Its labels are not saved: resuming would drop the replay silently, so it refuses."""
+    from mtg_envs.rl.training import RunError, train
+
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "latest.json").write_text("{}")
+    with pytest.raises(RunError, match="bc_replay cannot be resumed"):
+        train(load_config("pendulum-mtg-goal-dagger-bc-ppo"), seed=0, run_dir=str(run),
+              resume=True)

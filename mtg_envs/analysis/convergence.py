@@ -150,12 +150,6 @@ def _run(env_id, xml_file, timestep, env_dt, steps, contact, gravity, seed, phas
     with tempfile.TemporaryDirectory() as tmp:
         path = mjcf_with_timestep(xml_file, timestep, tmp)
         env = gym.make(env_id, xml_file=path, frame_skip=frame_skip, **env_kwargs).unwrapped
-        if not contact and getattr(env, "contact_backend", None) == "plugin":
-            # the smooth contact is switched off below on the Python side (the plugin's
-            # would act inside mj_step): the same law, computed there
-            env.close()
-            env = gym.make(env_id, xml_file=path, frame_skip=frame_skip,
-                           **{**env_kwargs, "contact_backend": "python"}).unwrapped
     try:
         if not contact:  # MuJoCo's contact, and the smooth contact's actuators (ctrl 0)
             env.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
@@ -223,6 +217,10 @@ def timestep_convergence(env_id: str, timesteps=(0.002, 0.0005), reference_times
     probe = gym.make(env_id, **env_kwargs).unwrapped
     try:
         xml_file, env_dt = probe.fullpath, probe.dt
+        if not contact and getattr(probe, "contact_backend", None) == "plugin":
+            # the runs switch the smooth contact off on the Python side (the plugin's
+            # would act inside mj_step): the same law, computed there
+            env_kwargs["contact_backend"] = "python"
     finally:
         probe.close()
     args = (env_dt, steps, contact, gravity, seed, phase, action_scale, env_kwargs)

@@ -56,20 +56,6 @@ _INSTABILITY_WARNINGS = [int(mujoco.mjtWarning.mjWARN_BADQPOS),
                          int(mujoco.mjtWarning.mjWARN_BADQACC)]
 
 
-def _resolve_auto(mtg, contact, mtg_default, contact_default):
-    """The ``"auto"`` backends made concrete: the plugins where they build (asked only
-    when the model uses them), else the Python side."""
-    if "auto" in (mtg, contact):
-        from ..plugin.build import available
-
-        plugin = available()
-        if mtg == "auto":
-            mtg_default = "plugin" if plugin else "auto"  # MTGActuation: native, else numpy
-        if contact == "auto":
-            contact_default = "plugin" if plugin else "python"
-    return mtg_default, contact_default
-
-
 class MTGMujocoEnv(MujocoEnv):
     """MujocoEnv whose MTG motors get their torque from the MTG model at each mj_step.
 
@@ -126,9 +112,19 @@ class MTGMujocoEnv(MujocoEnv):
         if contact_backend not in CONTACT_BACKENDS:
             raise ValueError(f"contact_backend must be one of {CONTACT_BACKENDS}, got "
                              f"{contact_backend!r}")
-        mtg_backend, contact_backend = _resolve_auto(
-            mtg_backend if mtgs is not None and self.plugin_by_default else None,
-            contact_backend if contact == "smooth" else None, mtg_backend, contact_backend)
+        # "auto" made concrete: the plugins where they build (asked only where the model
+        # uses them); else MTGActuation's own "auto" (native, else numpy) and the Python
+        # contact
+        mtg_auto = mtg_backend == "auto" and mtgs is not None and self.plugin_by_default
+        contact_auto = contact_backend == "auto" and contact == "smooth"
+        if mtg_auto or contact_auto:
+            from ..plugin.build import available
+
+            plugin = available()
+            if mtg_auto and plugin:
+                mtg_backend = "plugin"
+            if contact_auto:
+                contact_backend = "plugin" if plugin else "python"
         self._mtgs = mtgs
         #: the ground the model stands on (``None``, ``"smooth"``, ``"mujoco"``) and, for
         #: the smooth one, where it is computed (``"plugin"`` or ``"python"``)

@@ -154,7 +154,7 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
     mtg_params = load_table(mtg_params)
     half = trial.half_cycle("calcn_r")
     meas = measured_cycle(trial, model)
-    names, tx, q_meas, v_belt = meas.names, meas.tx, meas.q, meas.belt_speed
+    names, tx, v_belt = meas.names, meas.tx, meas.belt_speed
     if speed is None:
         speed = meas.speed
         check_request(model, kind, speed, duration_bounds, mesh_intervals, scheme)
@@ -216,11 +216,9 @@ def predict(trial, model: mujoco.MjModel, kind="TD", mtg_params=HAT2D, speed=Non
     # pelvis' travel from its start to speed T
     lo, hi = (np.array(b, float).copy() for b in problem.x_bounds)
     angles = np.array([n not in ("pelvis_tx", "pelvis_ty") for n in names])
-    lo[:nq][angles] = q_meas.min(0)[angles] - range_margin
-    hi[:nq][angles] = q_meas.max(0)[angles] + range_margin
-    limited = model.jnt_limited.astype(bool)
-    lo[:nq][limited] = np.maximum(lo[:nq][limited], model.jnt_range[limited, 0])
-    hi[:nq][limited] = np.minimum(hi[:nq][limited], model.jnt_range[limited, 1])
+    a_lo, a_hi = angle_bounds(meas, model, range_margin)
+    lo[:nq] = np.where(angles, a_lo, np.maximum(lo[:nq], a_lo))
+    hi[:nq] = np.where(angles, a_hi, np.minimum(hi[:nq], a_hi))
     x_start = start.x[0, tx]
     lo[tx], hi[tx] = x_start - 0.1, x_start + speed * t_hi + 0.1
     problem.x_bounds = (lo, hi)
@@ -280,6 +278,19 @@ def measured_cycle(trial, model: mujoco.MjModel) -> MeasuredCycle:
     t = measured.time - measured.time[0]
     return MeasuredCycle(names, tx, t, q, measured.loads,
                          float((q[-1, tx] - q[0, tx]) / t[-1]), float(v_belt))
+
+
+def angle_bounds(meas: MeasuredCycle, model: mujoco.MjModel, margin=RANGE_MARGIN):
+    """``(lo, hi)`` per model coordinate (rad, m): the angles' measured ranges widened by
+    ``margin``, every coordinate within its MJCF joint range (``pelvis_tx`` and
+    ``pelvis_ty``: that range only, +-inf where unlimited)."""
+    angles = np.array([n not in ("pelvis_tx", "pelvis_ty") for n in meas.names])
+    lo = np.where(angles, meas.q.min(0) - margin, -np.inf)
+    hi = np.where(angles, meas.q.max(0) + margin, np.inf)
+    limited = model.jnt_limited.astype(bool)
+    lo[limited] = np.maximum(lo[limited], model.jnt_range[limited, 0])
+    hi[limited] = np.minimum(hi[limited], model.jnt_range[limited, 1])
+    return lo, hi
 
 
 def against_measured(meas: MeasuredCycle, t_half, q_half, grf_half, feet, speed, threshold,

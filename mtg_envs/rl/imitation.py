@@ -192,10 +192,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     expert = _make_expert(opts["expert"], env, label, log, opts["excitation_margin"])
     rng = np.random.default_rng(seed)
     policy = model.policy
-    params = (list(policy.features_extractor.parameters())
-              + list(policy.mlp_extractor.policy_net.parameters())
-              + list(policy.action_net.parameters()))
-    optim = torch.optim.Adam(params, lr=opts["learning_rate"])
+    optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     low, high = env.action_space.low, env.action_space.high
     obs_all, act_all = [], []
     steps, episodes, episode_seed = 0, 0, seed
@@ -260,7 +257,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
         policy.log_std.fill_(float(opts["log_std"]))
     if hasattr(venv, "obs_rms"):  # the policy was fitted on these statistics: keep them
         freeze_observation_statistics(venv)
-    if labels is not None and obs_all:
+    if labels is not None and opts["bc_replay"] and obs_all:
         X = np.concatenate(obs_all)
         labels.append((venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X,
                        np.clip(np.concatenate(act_all).astype(np.float32), low, high)))
@@ -288,6 +285,13 @@ def freeze_observation_statistics(venv) -> None:
 
 def _keep_statistics(batch) -> None:
     """``RunningMeanStd.update`` of frozen statistics (module level: it pickles)."""
+
+
+def _mean_parameters(policy):
+    """What behaviour cloning fits: the layers from observation to action mean."""
+    return (list(policy.features_extractor.parameters())
+            + list(policy.mlp_extractor.policy_net.parameters())
+            + list(policy.action_net.parameters()))
 
 
 def _actor_parameters(policy):
@@ -331,10 +335,7 @@ def bc_replay(model, config, labels, seed: int):
         return None
     policy = model.policy
     X, Y = (torch.as_tensor(a, dtype=torch.float32) for a in labels[0])
-    params = (list(policy.features_extractor.parameters())
-              + list(policy.mlp_extractor.policy_net.parameters())
-              + list(policy.action_net.parameters()))
-    optim = torch.optim.Adam(params, lr=opts["learning_rate"])
+    optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     rng = np.random.default_rng(seed + 7)
     actor = _actor_parameters(policy)
 

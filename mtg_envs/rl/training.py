@@ -185,6 +185,9 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
     latest = os.path.join(run_dir, "checkpoints", "latest.json")
     if resume and not os.path.exists(latest):
         raise RunError(f"{run_dir}: nothing to resume (no checkpoints/latest.json)")
+    if resume and (config.imitation or {}).get("bc_replay"):
+        raise RunError(f"{config.name}: a run with [imitation] bc_replay cannot be resumed "
+                       "(the imitation's labels it replays are not saved): train it anew")
     if not resume and os.path.exists(os.path.join(run_dir, "run.json")):
         raise RunError(f"{run_dir} holds a run already: resume it (--resume) or choose "
                        "another --out")

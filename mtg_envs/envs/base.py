@@ -24,6 +24,8 @@
 
 from __future__ import annotations
 
+import math
+
 import os
 
 
@@ -199,8 +201,10 @@ class MTGMujocoEnv(MujocoEnv):
     # --- divergence: one way in every env ------------------------------------------------
     def _state_is_finite(self) -> bool:
         """False if the last step diverged (MuJoCo's own reset after a NaN included)."""
-        return not self._unstable and bool(np.isfinite(self.data.qpos).all()
-                                           and np.isfinite(self.data.qvel).all())
+        # a NaN or inf anywhere makes the sum non-finite (so would finite values near
+        # 1e308, far past MuJoCo's own divergence warning at 1e10, which sets _unstable)
+        return not self._unstable and math.isfinite(self.data.qpos.sum()
+                                                    + self.data.qvel.sum())
 
     def _diverged(self, info: dict):
         """The step's return when the state became non-finite: terminated, reward 0 (no

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 
+import mujoco
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -55,6 +56,7 @@ class BatchedVectorEnv(VectorEnv):
         self._act, self._force = b.bind("act"), b.bind("actuator_force")
         self._rngs = [None] * self.num_envs
         self._elapsed = np.zeros(self.num_envs, int)    # steps in this episode
+        self._warned = None  # _warnings' value since the last step or reset (None: unread)
         self._started = False
 
     def _seeds(self, seed):
@@ -85,15 +87,24 @@ class BatchedVectorEnv(VectorEnv):
         if not np.isfinite(a).all():
             bad = np.flatnonzero(~np.isfinite(a).all(axis=1)).tolist()
             raise ValueError(f"actions must be finite; envs {bad} got NaN or inf")
-        return np.clip(a, self.template._action_low, self.template._action_high)
+        return np.minimum(np.maximum(a, self.template._action_low), self.template._action_high)
 
     def _warnings(self) -> np.ndarray:
-        """Per simulation, MuJoCo's count of the warnings that mean a diverged step."""
-        # the batch's warning rows are (lastinfo, number), as MjData.warning's fields
-        return self.batch.warning[:, _INSTABILITY_WARNINGS, 1].sum(axis=1)
+        """Per simulation, MuJoCo's count of the warnings that mean a diverged step (as of
+        the last step or reset: read once per step, by :meth:`_diverged`)."""
+        if self._warned is None:
+            # the batch's warning rows are (lastinfo, number), as MjData.warning's fields
+            self._warned = self.batch.warning[:, _INSTABILITY_WARNINGS, 1].sum(axis=1)
+        return self._warned
+
+    def _reset_batch(self, ids) -> None:
+        """Reset simulations ``ids`` to the model's defaults (state rows, warnings)."""
+        self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE.value)
+        self._warned = None
 
     def _diverged(self, warnings_before) -> np.ndarray:
         """Per simulation, whether the steps since ``warnings_before`` diverged."""
+        self._warned = None  # the steps since changed them
         # a NaN or inf anywhere in a row makes its sum non-finite (so would finite values
         # near 1e308, far past MuJoCo's own divergence warning at 1e10)
         return ((self._warnings() != warnings_before)

@@ -20,6 +20,9 @@ from ..models.planar import JOINTS, PELVIS
 #: ``info["termination"]`` by :meth:`GaitTask.terminations` code (0: none).
 TERMINATIONS = (None, "pelvis height", "pelvis tilt", "pelvis position", "pose")
 REWARD_TERMS = ("pose", "velocity", "pelvis", "feet", "effort", "assist")
+# termination reasons 1-4 as bits 8, 4, 2, 1; per bit pattern the code of the first set
+_REASON_BITS = np.array([8, 4, 2, 1], dtype=np.intp)
+_FIRST_REASON = np.array([0, 4, 3, 3] + [2] * 4 + [1] * 8, dtype=np.intp)
 
 
 def mean_square(x: np.ndarray) -> np.ndarray:
@@ -64,6 +67,7 @@ class GaitTask:
         self.joint_qpos = np.array([model.joint(j).qposadr[0] for j in JOINTS])
         self.joint_dofs = np.array([model.joint(j).dofadr[0] for j in JOINTS])
         self.pelvis_qpos = np.array([model.joint(j).qposadr[0] for j in PELVIS])
+        self._joint_list, self._pelvis_list = self.joint_qpos.tolist(), self.pelvis_qpos.tolist()
         self.tau_ref = None if ref.tau is None else ref.tau[:, self.joint_dofs]
         # The tracked vector, per frame of the reference: qpos, the joints' qvel, the feet's
         # world positions; its squared errors summed per reward term by one matrix product
@@ -155,9 +159,10 @@ class GaitTask:
         """
         f, cycles = frames
         nq = qpos.shape[1]
-        state = np.concatenate([qpos, qvel[:, self.joint_dofs], feet.reshape(len(f), -1)],
-                               axis=1)
-        error = state - self._tracked[f] - cycles[:, None] * self._advance
+        error = np.concatenate([qpos, qvel[:, self.joint_dofs], feet.reshape(len(f), -1)],
+                               axis=1)  # the state, made its error in place
+        error -= self._tracked[f]
+        error -= cycles[:, None] * self._advance
         e = (error * error) @ self._groups  # (B, 4) squared errors per term
         kernels = self._weight * np.exp(self._kernel * e)
         terms = {"pose": kernels[:, 0], "velocity": kernels[:, 1], "pelvis": kernels[:, 2],
@@ -169,8 +174,9 @@ class GaitTask:
         watched = np.concatenate([qpos[:, ty:ty + 1], error[:, tilt:tilt + 1],
                                   error[:, tx:tx + 1], e[:, :1]], axis=1)
         bad = (watched < self._low) | (watched > self._high)
-        # the first reason that holds, in TERMINATIONS' order (codes 1-4)
-        codes = np.where(bad.any(axis=1), bad.argmax(axis=1) + 1, 0)
+        # the first reason that holds, in TERMINATIONS' order (codes 1-4): the reasons as
+        # bits (the first the highest), their code by table
+        codes = _FIRST_REASON[bad @ _REASON_BITS]
         return reward, terms, dq, codes
 
     def torque_error_sq(self, tau, frames) -> np.ndarray:
@@ -180,10 +186,10 @@ class GaitTask:
     def statistics(self, n, sq_q, sq_tau):
         """One episode's statistics dict from its step count and summed squared errors."""
         n = max(int(n), 1)
-        rmse = np.sqrt(sq_q / n)
-        tx, ty, tilt = rmse[self.pelvis_qpos].tolist()
-        out = {"tracking_rmse_deg": dict(zip(JOINTS, np.degrees(rmse[self.joint_qpos])
-                                             .tolist())),
+        rmse = np.sqrt(sq_q / n).tolist()
+        tx, ty, tilt = (rmse[i] for i in self._pelvis_list)
+        out = {"tracking_rmse_deg": {j: math.degrees(rmse[i])
+                                     for j, i in zip(JOINTS, self._joint_list)},
                "pelvis_rmse": {"tilt_deg": math.degrees(tilt), "tx_m": tx, "ty_m": ty}}
         if sq_tau is not None:
             out["torque_rmse"] = dict(zip(JOINTS, np.sqrt(sq_tau / n).tolist()))

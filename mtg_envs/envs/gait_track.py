@@ -212,6 +212,8 @@ class _GaitTrackEnv(MTGMujocoEnv):
                              reset_lift=(ground_lift(m, self.ref, read_spheres(m))
                                          if self._reset_on_ground else None))
         self._no_act = np.zeros((1, 0))
+        self._step_array = np.zeros(1, int)  # the step index as the task's batch of one
+        self._no_residual = (np.zeros(3), np.zeros(()))  # _residual_ctrl without assist
         self.observation_structure = {"skipped_qpos": 1, "qpos": m.nq - 1,
                                       "pelvis_tx_error": 1, "qvel": m.nv,
                                       "activation": n_act, "phase": 2,
@@ -312,7 +314,8 @@ class _GaitTrackEnv(MTGMujocoEnv):
 
     def _frames(self):
         """The task's frames of the current step (a batch of one)."""
-        return self.task.frames(np.array([self._step_index]))
+        self._step_array[0] = self._step_index
+        return self.task.frames(self._step_array)
 
     def step(self, action):
         self._check_can_step()
@@ -353,7 +356,8 @@ class _GaitTrackEnv(MTGMujocoEnv):
         tail or a batch of them (zeros without assist)."""
         if not self._assist:
             batch = np.shape(action_tail)[:-1]
-            return np.zeros(batch + (3,)), np.zeros(batch)
+            return self._no_residual if not batch else (np.zeros(batch + (3,)),
+                                                        np.zeros(batch))
         return action_tail * self._residual_peak, mean_square(action_tail)
 
 

@@ -23,7 +23,6 @@ holds per env the ``reward_*`` terms and ``phase``.
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 
 from .batched import BatchedVectorEnv, batched_class
@@ -74,8 +73,8 @@ class GaitVectorEnv(BatchedVectorEnv):
 
     # --- reset -----------------------------------------------------------------------
     def _reset_envs(self, ids, seeds=None, phase=None):
-        b, task = self.batch, self.task
-        b.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE.value)
+        task = self.task
+        self._reset_batch(ids)
         for k, i in enumerate(ids):
             rng = self._rng(i, None if seeds is None else seeds[k])
             step, qpos, qvel = task.initial_state(rng, phase)

@@ -22,7 +22,6 @@ without options does. ``info["task"]`` holds every simulation's current ``q_ini`
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 
 from .batched import BatchedVectorEnv, batched_class
@@ -70,7 +69,7 @@ class PendulumVectorEnv(BatchedVectorEnv):
     # --- reset -----------------------------------------------------------------------
     def _reset_envs(self, ids, seeds=None):
         env, task = self.template, self._episode
-        self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE.value)
+        self._reset_batch(ids)
         noise = env._reset_noise_scale
         low, high = env._q_limits
         for k, i in enumerate(ids):  # each env's draws in the single env's order

@@ -41,6 +41,19 @@ def test_bench_prints_ratios(capsys, subject01):
         "mtg_envs/PendulumMTG-v1 x2 sync"}
     for run in figures["ppo"].values():
         assert run["timesteps"] >= 64 and 0 < run["rollout_share"] < 1
+    split = figures["step_time_split_us"]["Walker2d-v5"]
+    assert 0 < split["mujoco_us"] < split["step_us"]
+
+
+def test_time_split_counts_mujoco_time_and_restores_mujoco():
+    import mujoco
+
+    from mtg_envs.jobs.bench import time_split
+
+    step = mujoco.mj_step
+    t = time_split("mtg_envs/PendulumTorque-v1", steps=200)
+    assert mujoco.mj_step is step  # the timing wrappers are gone
+    assert 0 < t["mujoco_us"] < t["step_us"]  # MuJoCo's share is a part of the step
 
 
 def test_render_writes_gifs(tmp_path, subject01):

@@ -6,7 +6,9 @@ are env steps per second of wall time in this process. Ratios are against Gymnas
 Walker2d-v5 (a planar walker with the same physics timestep, 0.002 s, and
 ``frame_skip`` 4 as the gait envs) measured in the same run, and against the raw
 ``mj_step`` rate of hat2d.xml divided by ``frame_skip`` (the ceiling of any env on that
-model). The MTG cost is profiled separately: one MTG evaluation, numpy and native.
+model). Where a single env's step goes is split into MuJoCo's share (``mj_step``,
+``mj_rnePostConstraint``) and the rest (the env's Python). The MTG cost is profiled
+separately: one MTG evaluation, numpy and native.
 The vector envs (``gym.make_vec``, one mujoco.batch.Batch) are timed against Gymnasium's
 ``SyncVectorEnv`` of as many Walker2d-v5 (the pendulum's against its own SyncVectorEnv), and PPO's training throughput with the batched
 env against the DummyVecEnv of single envs (with the share of rollout collection).
@@ -55,6 +57,41 @@ def steps_per_second(env_id: str, seconds: float = 2.0, seed: int = 0, **kwargs)
     rate = _timed(run, seconds)
     env.close()
     return rate
+
+
+def time_split(env_id: str, steps: int = 3000, seed: int = 0, **kwargs) -> dict:
+    """Microseconds per env step, in all and inside MuJoCo (``mj_step`` and
+    ``mj_rnePostConstraint``, timed by wrapping them for this run), with random actions
+    and resets as :func:`steps_per_second`: what a step's Python costs beside its physics."""
+    env = gym.make(env_id, **kwargs)
+    env.action_space.seed(seed)
+    actions = [env.action_space.sample() for _ in range(1024)]
+    env.reset(seed=seed)
+    inside = [0.0]
+    originals = {name: getattr(mujoco, name) for name in ("mj_step", "mj_rnePostConstraint")}
+
+    def timed(fn):
+        def call(*args, **kw):
+            t = time.perf_counter()
+            fn(*args, **kw)
+            inside[0] += time.perf_counter() - t
+        return call
+
+    try:
+        for name, fn in originals.items():
+            setattr(mujoco, name, timed(fn))
+        for k in range(steps + 50):
+            if k == 50:  # after a warm-up
+                inside[0], t0 = 0.0, time.perf_counter()
+            _, _, terminated, truncated, _ = env.step(actions[k % 1024])
+            if terminated or truncated:
+                env.reset()
+        total = time.perf_counter() - t0
+    finally:
+        for name, fn in originals.items():
+            setattr(mujoco, name, fn)
+        env.close()
+    return {"step_us": 1e6 * total / steps, "mujoco_us": 1e6 * inside[0] / steps}
 
 
 def raw_mj_step_rate(xml="hat2d.xml", seconds=2.0, seed=0) -> float:
@@ -149,6 +186,11 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
             if progress:
                 print(f"  PPO, GaitTrackMTG-v1 x{vector_envs}, {vec_env}: "
                       f"{ppo[vec_env]['steps_per_second']:.0f} steps/s", flush=True)
+    split = {}  # where a single env's step goes: MuJoCo and the rest (Python)
+    for env_id in (REFERENCE, "mtg_envs/GaitTrackTorque-v1", "mtg_envs/GaitTrackMTG-v1"):
+        if env_id in env_ids:
+            runs = [time_split(env_id, max(100, int(1500 * seconds))) for _ in range(rounds)]
+            split[env_id] = min(runs, key=lambda r: r["step_us"])
     raw = raw_mj_step_rate(seconds=seconds)
     mtg_us = {b: 1e6 * min(mtg_call_seconds(b) for _ in range(rounds))
               for b in ("numpy", "native")}
@@ -159,6 +201,14 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
         ratio_raw = f"{rate / (raw / 4):.2f}" if "GaitTrack" in env_id else ""
         print(f"{env_id:40s} {rate:9.0f} {rate / ref:14.3f} {ratio_raw:>7s}")
     print(f"{'raw mj_step, hat2d.xml (per physics step)':40s} {raw:9.0f}")
+    if split:
+        print(f"\n{'where a single env step goes':40s} {'us/step':>9s} {'MuJoCo':>7s} "
+              f"{'rest':>7s}  MuJoCo alone would run at")
+        for env_id, t in split.items():
+            alone = 1e6 / t["mujoco_us"]
+            print(f"{env_id:40s} {t['step_us']:9.1f} {t['mujoco_us']:7.1f} "
+                  f"{t['step_us'] - t['mujoco_us']:7.1f}  {alone:.0f} steps/s "
+                  f"({alone / ref:.2f}x {REFERENCE})")
     vector_ratio = {k: v / vector[vector_refs[k]] for k, v in vector.items()}
     if vector:
         print(f"\n{'vector env (steps/s of all envs)':40s} {'steps/s':>9s} {'ratio':>7s}  to")
@@ -176,7 +226,7 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
                "raw_mj_step_per_second_hat2d": raw,
                "ratio_to_raw_over_frame_skip": {k: v / (raw / 4) for k, v in rates.items()
                                                 if "GaitTrack" in k},
-               "mtg_call_us": mtg_us,
+               "mtg_call_us": mtg_us, "step_time_split_us": split,
                "vector_steps_per_second": vector,
                "vector_ratio_to_reference": vector_ratio, "vector_reference": vector_refs,
                "ppo": ppo}

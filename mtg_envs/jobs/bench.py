@@ -16,6 +16,7 @@ env against the DummyVecEnv of single envs (with the share of rollout collection
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 
@@ -59,37 +60,57 @@ def steps_per_second(env_id: str, seconds: float = 2.0, seed: int = 0, **kwargs)
     return rate
 
 
-def time_split(env_id: str, steps: int = 3000, seed: int = 0, **kwargs) -> dict:
-    """Microseconds per env step, in all and inside MuJoCo (``mj_step`` and
-    ``mj_rnePostConstraint``, timed by wrapping them for this run), with random actions
-    and resets as :func:`steps_per_second`: what a step's Python costs beside its physics."""
-    env = gym.make(env_id, **kwargs)
-    env.action_space.seed(seed)
-    actions = [env.action_space.sample() for _ in range(1024)]
-    env.reset(seed=seed)
+@contextlib.contextmanager
+def _mujoco_timer():
+    """Sum the seconds spent in MuJoCo's stepping (``mj_step``, ``mj_rnePostConstraint``,
+    :meth:`mujoco.batch.Batch.step`) while inside; yields a one-element list."""
+    from mujoco.batch import Batch
+
     inside = [0.0]
-    originals = {name: getattr(mujoco, name) for name in ("mj_step", "mj_rnePostConstraint")}
+    patched = [(mujoco, name) for name in ("mj_step", "mj_rnePostConstraint")] + [
+        (Batch, "step")]
+    originals = [getattr(owner, name) for owner, name in patched]
 
     def timed(fn):
-        def call(*args, **kw):
+        def call(*args, **kwargs):
             t = time.perf_counter()
-            fn(*args, **kw)
-            inside[0] += time.perf_counter() - t
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                inside[0] += time.perf_counter() - t
         return call
 
     try:
-        for name, fn in originals.items():
-            setattr(mujoco, name, timed(fn))
-        for k in range(steps + 50):
-            if k == 50:  # after a warm-up
-                inside[0], t0 = 0.0, time.perf_counter()
-            _, _, terminated, truncated, _ = env.step(actions[k % 1024])
-            if terminated or truncated:
-                env.reset()
-        total = time.perf_counter() - t0
+        for (owner, name), fn in zip(patched, originals):
+            setattr(owner, name, timed(fn))
+        yield inside
     finally:
-        for name, fn in originals.items():
-            setattr(mujoco, name, fn)
+        for (owner, name), fn in zip(patched, originals):
+            setattr(owner, name, fn)
+
+
+def time_split(env_id: str, steps: int = 3000, seed: int = 0, num_envs: int = 0,
+               **kwargs) -> dict:
+    """Microseconds per env step (per vector step with ``num_envs``), in all and inside
+    MuJoCo's stepping (:func:`_mujoco_timer`), with random actions and resets as
+    :func:`steps_per_second`: what a step's Python costs beside its physics."""
+    if num_envs:
+        env = gym.make_vec(env_id, num_envs=num_envs, **kwargs)
+    else:
+        env = gym.make(env_id, **kwargs)
+    env.action_space.seed(seed)
+    actions = [env.action_space.sample() for _ in range(1024)]
+    env.reset(seed=seed)
+    try:
+        with _mujoco_timer() as inside:
+            for k in range(steps + 50):
+                if k == 50:  # after a warm-up
+                    inside[0], t0 = 0.0, time.perf_counter()
+                _, _, terminated, truncated, _ = env.step(actions[k % 1024])
+                if not num_envs and (terminated or truncated):
+                    env.reset()
+            total = time.perf_counter() - t0
+    finally:
         env.close()
     return {"step_us": 1e6 * total / steps, "mujoco_us": 1e6 * inside[0] / steps}
 
@@ -191,6 +212,12 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
         if env_id in env_ids:
             runs = [time_split(env_id, max(100, int(1500 * seconds))) for _ in range(rounds)]
             split[env_id] = min(runs, key=lambda r: r["step_us"])
+    if vector_envs and "mtg_envs/GaitTrackMTG-v1" in env_ids:
+        for env_id, kwargs in ((REFERENCE, {"vectorization_mode": "sync"}),
+                               ("mtg_envs/GaitTrackMTG-v1", {})):
+            runs = [time_split(env_id, max(20, int(200 * seconds)), num_envs=vector_envs,
+                               **kwargs) for _ in range(rounds)]
+            split[f"{env_id} x{vector_envs}"] = min(runs, key=lambda r: r["step_us"])
     raw = raw_mj_step_rate(seconds=seconds)
     mtg_us = {b: 1e6 * min(mtg_call_seconds(b) for _ in range(rounds))
               for b in ("numpy", "native")}
@@ -202,13 +229,19 @@ def run_benchmark(env_ids=ENV_IDS, seconds: float = 2.0, rounds: int = 2,
         print(f"{env_id:40s} {rate:9.0f} {rate / ref:14.3f} {ratio_raw:>7s}")
     print(f"{'raw mj_step, hat2d.xml (per physics step)':40s} {raw:9.0f}")
     if split:
-        print(f"\n{'where a single env step goes':40s} {'us/step':>9s} {'MuJoCo':>7s} "
+        head = f"where a step goes (x{vector_envs}: a vector step)"
+        print(f"\n{head:40s} {'us/step':>9s} {'MuJoCo':>7s} "
               f"{'rest':>7s}  MuJoCo alone would run at")
         for env_id, t in split.items():
-            alone = 1e6 / t["mujoco_us"]
+            # against the reference's whole step in the same measurement
+            batched = env_id.endswith(f" x{vector_envs}")
+            n, against = ((vector_envs, f"{REFERENCE} x{vector_envs}") if batched
+                          else (1, REFERENCE))
+            alone = n * 1e6 / t["mujoco_us"]
+            versus = (f", {alone * split[against]['step_us'] / (n * 1e6):.2f}x {against}"
+                      if against in split else "")
             print(f"{env_id:40s} {t['step_us']:9.1f} {t['mujoco_us']:7.1f} "
-                  f"{t['step_us'] - t['mujoco_us']:7.1f}  {alone:.0f} steps/s "
-                  f"({alone / ref:.2f}x {REFERENCE})")
+                  f"{t['step_us'] - t['mujoco_us']:7.1f}  {alone:.0f} steps/s{versus}")
     vector_ratio = {k: v / vector[vector_refs[k]] for k, v in vector.items()}
     if vector:
         print(f"\n{'vector env (steps/s of all envs)':40s} {'steps/s':>9s} {'ratio':>7s}  to")

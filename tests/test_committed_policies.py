@@ -38,6 +38,8 @@ ROWS = {"gait-td-dagger-ppo": (2.87, 1.0), "gait-td-warm-ppo": (1.96, 1.0),
 #: 20000 on, as `mtg-envs evaluate` plays them)
 PENDULUM_ROWS = {"pendulum-td-goal-ppo": (1.0083, 0.9761, 1.0501, 1.0078),
                  "pendulum-mtg-goal-ppo": (1.1744, 1.1704, 2.4116, 1.4083),
+                 "pendulum-td-goal-ppo-seed1": (1.0303, 0.9861, 1.0249, 1.0007),
+                 "pendulum-mtg-goal-ppo-seed2": (1.1109, 1.1717, 2.1793, 1.4823),
                  "pendulum-td-goal-dagger": (1.0061, 1.0089, 0.9895, 0.9927),
                  "pendulum-mtg-goal-dagger": (0.9830, 1.0024, 0.9627, 1.0034),
                  "pendulum-mtg-goal-dagger-bc-ppo": (0.9663, 0.9978, 1.0003, 1.0140),

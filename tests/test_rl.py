@@ -301,6 +301,42 @@ def test_imitation_tables_are_checked():
         parse_config({**base, "imitation": {"bc_replay": 1.5}}, "x")
     with pytest.raises(ConfigError, match=r"bc_replay_decay must be in \(0, 1\]"):
         parse_config({**base, "imitation": {"bc_replay_decay": 0}}, "x")
+    for bad in (1.0, [1.0, -2.0], [True], [float("nan")]):
+        with pytest.raises(ConfigError, match="action_weights must be a list of positive"):
+            parse_config({**base, "imitation": {"action_weights": bad}}, "x")
+
+
+def test_weighted_behaviour_cloning_fits_the_heavy_action_first():
+    """``action_weights``: a policy with one hidden unit can fit one of two independent
+    labels, and the weighted fit chooses the heavier one; a weight count that is not the
+    agent's action count is refused."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    from mtg_envs.rl.imitation import _fit, action_weights
+
+    env = gym.make("mtg_envs/PendulumMTG-v1")
+    assert env.action_space.shape == (2,)
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(256, env.observation_space.shape[0])).astype(np.float32)
+    Y = (0.5 + 0.3 * np.tanh(X[:, :2])).astype(np.float32)  # each action its own input
+
+    def errors(weights):
+        model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0,
+                    policy_kwargs={"net_arch": {"pi": [1], "vf": [8]}})
+        optim = torch.optim.Adam(model.policy.parameters(), lr=1e-2)
+        _fit(model.policy, optim, X, Y, 100, 64, np.random.default_rng(0),
+             action_weights({"action_weights": weights}, 2, "x"))
+        mean = model.policy.predict(X, deterministic=True)[0]
+        return np.sqrt(((mean - Y) ** 2).mean(axis=0))
+
+    first, second = errors([1.0, 1e-3]), errors([1e-3, 1.0])
+    assert first[0] < 0.5 * first[1] and second[1] < 0.5 * second[0]
+    assert action_weights({}, 2, "x") is None
+    with pytest.raises(ValueError, match="action_weights has 3 weights, the agent has 2"):
+        action_weights({"action_weights": [1.0, 1.0, 1.0]}, 2, "x")
+    env.close()
 
 
 def test_bc_replay_pulls_the_actor_to_the_labels_after_each_rollout_not_while_frozen():

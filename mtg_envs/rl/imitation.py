@@ -19,7 +19,10 @@ perturbed by Gaussian noise of std ``noise`` (agent units;
 DART, Laskey et al. 2017: states beside the expert's path), and labels every visited
 state with the expert's action; the policy's action mean is fitted to all labels so far
 (mean squared error on the normalised observations, the observation statistics updated
-from the labelled states). Labels are mapped into the agent's action units through the
+from the labelled states; with ``action_weights``, one weight per agent action, the
+squared error of each action weighted: the running cost's curvature in that action, so
+that the fit is tightest where an error costs most, e.g. the pendulum's reserve torque,
+whose normalised unit is 10 N m and costs 100 times an MTG activation's). Labels are mapped into the agent's action units through the
 env's wrappers (``RescaleAction``, :class:`~mtg_envs.rl.envs.ReciprocalActivation`).
 The observation statistics are frozen at the imitation's (the policy was fitted on them),
 the policy's exploration noise is set to ``log_std`` before fine-tuning, and for
@@ -38,7 +41,8 @@ Keys: ``expert`` ("tvlqr"), ``trajectories`` (0), ``iterations`` (4), ``policy_i
 (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0), ``critic_warmup`` (env steps, 0: none),
 ``excitation_margin`` (``tvlqr`` on MTG envs with activation dynamics, 0.0: the
 nominal's excitations in ``[m, 1 - m]``, :meth:`~mtg_envs.control.CycleLQR.from_ocp`),
-``bc_replay`` (minibatches per rollout, 0: none), ``bc_replay_decay`` (1.0).
+``bc_replay`` (minibatches per rollout, 0: none), ``bc_replay_decay`` (1.0),
+``action_weights`` ([]: all 1).
 The imitation's env steps count as training steps (the learning curve's x axis starts
 after them), and its wall time, every expert solve included, as the run's; the
 demonstrations' OCP solves are no env steps and are reported apart (``stats``).
@@ -54,7 +58,7 @@ DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "policy_itera
             "steps": 20_000,
             "beta": 0.5, "noise": 0.0, "epochs": 20, "batch_size": 256, "learning_rate": 1e-3,
             "log_std": -2.0, "critic_warmup": 0, "excitation_margin": 0.0,
-            "bc_replay": 0, "bc_replay_decay": 1.0}
+            "bc_replay": 0, "bc_replay_decay": 1.0, "action_weights": []}
 #: Experts by name, and the env family each serves.
 EXPERTS = {"tvlqr": "gait", "ocp": "pendulum"}
 
@@ -93,6 +97,12 @@ def check(table: dict, where: str) -> None:
     if isinstance(decay, bool) or not (isinstance(decay, (int, float)) and 0 < decay <= 1):
         raise ValueError(f"{where}: [imitation] bc_replay_decay must be in (0, 1], got "
                          f"{decay!r}")
+    weights = table.get("action_weights", [])
+    if not (isinstance(weights, list) and all(
+            isinstance(w, (int, float)) and not isinstance(w, bool) and w > 0 and np.isfinite(w)
+            for w in weights)):
+        raise ValueError(f"{where}: [imitation] action_weights must be a list of positive "
+                         f"numbers (one per agent action), got {weights!r}")
     noise = table.get("noise", DEFAULTS["noise"])
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{where}: [imitation] noise must be a non-negative std, got "
@@ -194,6 +204,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     policy = model.policy
     optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     low, high = env.action_space.low, env.action_space.high
+    weights = action_weights(opts, env.action_space.shape[0], config.name)
     obs_all, act_all = [], []
     steps, episodes, episode_seed = 0, 0, seed
     stats = {"iterations": []}
@@ -204,7 +215,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
         if hasattr(venv, "obs_rms"):
             venv.obs_rms.update(X_new)
         Xn = venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X
-        loss = _fit(policy, optim, Xn, Y, opts["epochs"], opts["batch_size"], rng)
+        loss = _fit(policy, optim, Xn, Y, opts["epochs"], opts["batch_size"], rng, weights)
         spread = float(np.mean(Y.var(axis=0)))  # the MSE of predicting the mean label
         log(f"{label} imitation {what}: {len(X)} labelled states, action MSE {loss:.4g} "
             f"(labels' variance {spread:.4g})")
@@ -265,6 +276,20 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     stats.update({"steps": steps, "wall_s": time.perf_counter() - t0,
                   "expert": {k: float(v) for k, v in expert.stats.items()}})
     return stats
+
+
+def action_weights(opts: dict, n_actions: int, name: str):
+    """The behaviour-cloning weights per agent action (a tensor, or None for all 1);
+    ``ValueError`` unless there is one per action."""
+    import torch
+
+    w = opts.get("action_weights") or []
+    if not w:
+        return None
+    if len(w) != n_actions:
+        raise ValueError(f"{name}: [imitation] action_weights has {len(w)} weights, the "
+                         f"agent has {n_actions} actions")
+    return torch.as_tensor(w, dtype=torch.float32)
 
 
 def _reset(expert) -> None:
@@ -335,6 +360,7 @@ def bc_replay(model, config, labels, seed: int):
         return None
     policy = model.policy
     X, Y = (torch.as_tensor(a, dtype=torch.float32) for a in labels[0])
+    weights = action_weights(opts, Y.shape[1], config.name)
     optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     rng = np.random.default_rng(seed + 7)
     actor = _actor_parameters(policy)
@@ -353,26 +379,29 @@ def bc_replay(model, config, labels, seed: int):
             policy.set_training_mode(True)
             for _ in range(n):
                 _bc_step(policy, optim, X, Y,
-                         torch.as_tensor(rng.integers(0, len(X), opts["batch_size"])))
+                         torch.as_tensor(rng.integers(0, len(X), opts["batch_size"])), weights)
             policy.set_training_mode(False)
 
     return Replay()
 
 
-def _bc_step(policy, optim, X, Y, idx):
-    """One minibatch step of the action mean towards the labels ``Y[idx]``."""
+def _bc_step(policy, optim, X, Y, idx, weights=None):
+    """One minibatch step of the action mean towards the labels ``Y[idx]`` (the squared
+    errors weighted per action by ``weights``, if given)."""
     import torch
 
     latent = policy.mlp_extractor.forward_actor(policy.extract_features(
         X[idx], policy.pi_features_extractor))
-    loss = torch.mean((policy.action_net(latent) - Y[idx]) ** 2)
+    sq = (policy.action_net(latent) - Y[idx]) ** 2
+    loss = torch.mean(sq if weights is None else sq * weights)
     optim.zero_grad()
     loss.backward()
     optim.step()
 
 
-def _fit(policy, optim, X, Y, epochs, batch_size, rng) -> float:
-    """Fit the policy's action mean to ``Y`` on normalised observations ``X``."""
+def _fit(policy, optim, X, Y, epochs, batch_size, rng, weights=None) -> float:
+    """Fit the policy's action mean to ``Y`` on normalised observations ``X``; returns the
+    (unweighted) mean squared error."""
     import torch
 
     Xt = torch.as_tensor(X, dtype=torch.float32)
@@ -382,7 +411,7 @@ def _fit(policy, optim, X, Y, epochs, batch_size, rng) -> float:
     for _ in range(epochs):
         order = torch.as_tensor(rng.permutation(n))
         for k in range(0, n, batch_size):
-            _bc_step(policy, optim, Xt, Yt, order[k:k + batch_size])
+            _bc_step(policy, optim, Xt, Yt, order[k:k + batch_size], weights)
     policy.set_training_mode(False)
     with torch.no_grad():
         latent = policy.mlp_extractor.forward_actor(policy.extract_features(

@@ -198,13 +198,13 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     t0 = time.perf_counter()
     env = make_single_env(config)
     to_agent = agent_action_map(env)
+    weights = action_weights(opts, env.action_space.shape[0], config.name)  # before the expert
     env.reset(seed=seed)
     expert = _make_expert(opts["expert"], env, label, log, opts["excitation_margin"])
     rng = np.random.default_rng(seed)
     policy = model.policy
     optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     low, high = env.action_space.low, env.action_space.high
-    weights = action_weights(opts, env.action_space.shape[0], config.name)
     obs_all, act_all = [], []
     steps, episodes, episode_seed = 0, 0, seed
     stats = {"iterations": []}
@@ -385,14 +385,19 @@ def bc_replay(model, config, labels, seed: int):
     return Replay()
 
 
+def _action_mean(policy, X):
+    """The policy's action mean at normalised observations ``X`` (a tensor)."""
+    latent = policy.mlp_extractor.forward_actor(policy.extract_features(
+        X, policy.pi_features_extractor))
+    return policy.action_net(latent)
+
+
 def _bc_step(policy, optim, X, Y, idx, weights=None):
     """One minibatch step of the action mean towards the labels ``Y[idx]`` (the squared
     errors weighted per action by ``weights``, if given)."""
     import torch
 
-    latent = policy.mlp_extractor.forward_actor(policy.extract_features(
-        X[idx], policy.pi_features_extractor))
-    sq = (policy.action_net(latent) - Y[idx]) ** 2
+    sq = (_action_mean(policy, X[idx]) - Y[idx]) ** 2
     loss = torch.mean(sq if weights is None else sq * weights)
     optim.zero_grad()
     loss.backward()
@@ -414,6 +419,4 @@ def _fit(policy, optim, X, Y, epochs, batch_size, rng, weights=None) -> float:
             _bc_step(policy, optim, Xt, Yt, order[k:k + batch_size], weights)
     policy.set_training_mode(False)
     with torch.no_grad():
-        latent = policy.mlp_extractor.forward_actor(policy.extract_features(
-            Xt, policy.pi_features_extractor))
-        return float(torch.mean((policy.action_net(latent) - Yt) ** 2))
+        return float(torch.mean((_action_mean(policy, Xt) - Yt) ** 2))

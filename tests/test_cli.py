@@ -215,6 +215,9 @@ def test_jobs_degrade_without_matplotlib(tmp_path, monkeypatch, capsys):
     (["fit-mtg", "--trial", "ik.mot"], "--trial takes 3 or 4 files"),
     (["fit-mtg", "--trial", "/no/ik.mot", "/no/grf.mot", "/no/loads.xml"], "no such file"),
     (["control-gait", "--episodes", "0"], "--episodes must be at least 1"),
+    (["control-gait", "--model", "MTG", "--ocp-weights", "1", "0.1", "0"],
+     "--ocp-weights takes 4 non-negative weights for MTG, got 1 0.1 0"),
+    (["control-gait", "--ocp-weights", "1", "-0.1", "0"], "takes 3 non-negative weights for TD"),
     (["control-gait", "--model", "MTG-fitted", "--fitted-table", "/no/table.json"],
      "no such file"),
 ])

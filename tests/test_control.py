@@ -120,3 +120,20 @@ def test_control_gait_job_writes_its_results(tmp_path, subject01):
     assert saved["full_fraction"] == out["full_fraction"] == 1.0
     assert saved["mean_joint_rmse_deg_full"] < 3.0
     assert 0 < saved["open_loop_within_5deg_s"]["mean"] < 1.0
+
+
+def test_the_tvlqrs_nominal_takes_the_ocp_weights_it_is_given(td_env):
+    """``ocp_weights`` reach the tracking OCP behind the nominal: Table 4's own weights give
+    the default nominal, ten times the torque weight a nominal nearer the data's torques;
+    with a solved result given they would be ignored, so they are refused."""
+    from mtg_envs.ocp.tracking import TD_WEIGHTS
+
+    default = CycleLQR.from_ocp(td_env)
+    same = CycleLQR.from_ocp(td_env, ocp_weights=TD_WEIGHTS)
+    w_tau = (TD_WEIGHTS[0], 10 * TD_WEIGHTS[1], TD_WEIGHTS[2])
+    torque_heavy = CycleLQR.from_ocp(td_env, ocp_weights=w_tau)
+    np.testing.assert_allclose(same.x_nom, default.x_nom, atol=1e-9)
+    tau_err = [np.mean(list(c.result.tau_rmse.values())) for c in (default, torque_heavy)]
+    assert tau_err[1] < 0.9 * tau_err[0], tau_err
+    with pytest.raises(ValueError, match="the result given was solved with its own"):
+        CycleLQR.from_ocp(td_env, result=default.result, ocp_weights=TD_WEIGHTS)

@@ -304,6 +304,29 @@ def test_imitation_tables_are_checked():
     for bad in (1.0, [1.0, -2.0], [True], [float("nan")]):
         with pytest.raises(ConfigError, match="action_weights must be a list of positive"):
             parse_config({**base, "imitation": {"action_weights": bad}}, "x")
+    for bad in (0.1, [1.0, -0.1, 0.0], [False], [float("inf")]):
+        with pytest.raises(ConfigError, match="ocp_weights must be a list of non-negative"):
+            parse_config({**base, "imitation": {"ocp_weights": bad}}, "x")
+    with pytest.raises(ConfigError, match="ocp_weights are the TVLQR expert's"):
+        parse_config({**base, "imitation": {"expert": "ocp", "ocp_weights": [1, 0.1, 0]}}, "x")
+
+
+def test_ocp_weights_must_fit_the_envs_tracking_ocp():
+    """Checked on the env, before the expert's OCP: 3 weights for a torque-driven env's
+    tracking (Table 4's terms), 4 for an MTG env's (Table 6's)."""
+    from types import SimpleNamespace
+
+    from mtg_envs.rl.imitation import _check_ocp_weights
+
+    td, mtg = (SimpleNamespace(unwrapped=SimpleNamespace(n_mtg=n)) for n in (0, 14))
+    _check_ocp_weights([], mtg, "x")
+    _check_ocp_weights([1.0, 0.1, 0.0], td, "x")
+    _check_ocp_weights([1.0, 0.1, 0.001, 0.0], mtg, "x")
+    with pytest.raises(ValueError, match="ocp_weights has 3 weights; the tracking OCP of an MTG "
+                                         "env has 4"):
+        _check_ocp_weights([1.0, 0.1, 0.0], mtg, "x")
+    with pytest.raises(ValueError, match="has 4 weights; the tracking OCP of a torque-driven"):
+        _check_ocp_weights([1.0, 0.1, 0.001, 0.0], td, "x")
 
 
 def test_weighted_behaviour_cloning_fits_the_heavy_action_first():

@@ -24,6 +24,10 @@ def add_arguments(p, parser_class) -> None:
     p.add_argument("--excitation-margin", type=float, default=0.0, metavar="M",
                    help="MTG models: the nominal's excitations in [M, 1 - M], the headroom "
                         "the feedback has (default 0)")
+    p.add_argument("--ocp-weights", type=float, nargs="+", default=None, metavar="W",
+                   help="the nominal's tracking cost weights: w1-w4 of thesis Table 6 for "
+                        "the MTG models, w_q w_tau w_qddot for TD (default: cost B, Table 4; "
+                        "running with MTGs: 1 0.1 0.001 0, docs/your-own-data.md)")
     p.add_argument("--reset-on-ground", action="store_true",
                    help="the env's reset_on_ground: each reset raised until its lowest "
                         "contact sphere touches the floor (default: the measured pose)")
@@ -51,6 +55,11 @@ def run(args) -> int:
         raise UserError(f"--excitation-margin must be in [0, 0.5), got {args.excitation_margin}")
     if args.model == "TD" and args.excitation_margin:
         raise UserError("--excitation-margin is for the MTG models (TD has no excitations)")
+    if args.ocp_weights is not None:
+        n = 3 if args.model == "TD" else 4
+        if len(args.ocp_weights) != n or min(args.ocp_weights) < 0:
+            raise UserError(f"--ocp-weights takes {n} non-negative weights for {args.model}, "
+                            f"got {' '.join(f'{w:g}' for w in args.ocp_weights)}")
     from ..data import subject01_trial, subject02_running_trial
 
     # the data are there, before any solve
@@ -61,7 +70,7 @@ def run(args) -> int:
         run_control_gait(args.out, args.model, args.fitted_table, args.episodes, args.seed,
                          motion=args.motion, initial_activation=args.initial_activation,
                          excitation_margin=args.excitation_margin,
-                         reset_on_ground=args.reset_on_ground)
+                         reset_on_ground=args.reset_on_ground, ocp_weights=args.ocp_weights)
     except NominalCycleError as e:  # the model cannot follow the cycle: say so in one line
         raise UserError(f"{e} (the MTG table may lack the capacity for this motion: "
                         "docs/your-own-data.md)") from None

@@ -144,15 +144,21 @@ class CycleLQR:
         return np.concatenate([pos, vel, np.full(base.n_mtg, tol["activation"])])
 
     @classmethod
-    def from_ocp(cls, env, result=None, excitation_margin: float = 0.0, **kwargs):
+    def from_ocp(cls, env, result=None, excitation_margin: float = 0.0, ocp_weights=None,
+                 **kwargs):
         """The controller around the env's tracking OCP solution (solved if not given:
         :func:`~mtg_envs.rl.feedforward.tracking_ocp`, periodic, so that the nominal
         repeats without a jump, and for MTGs with activation dynamics with the
         activation rates those dynamics can follow, their excitations in
         ``[excitation_margin, 1 - excitation_margin]``: the headroom the feedback has
-        around a nominal that would otherwise sit at an excitation bound, 0 or 1)."""
+        around a nominal that would otherwise sit at an excitation bound, 0 or 1).
+        ``ocp_weights``: that OCP's cost weights (``weights`` of
+        :func:`~mtg_envs.rl.feedforward.tracking_ocp`; None: its default)."""
         from ..rl.feedforward import ocp_nominal, tracking_ocp
 
+        if result is not None and ocp_weights is not None:
+            raise ValueError("ocp_weights are the weights of the OCP from_ocp solves; the "
+                             "result given was solved with its own")
         t0 = time.perf_counter()
         if result is None:
             act = env.unwrapped.actuation
@@ -160,7 +166,7 @@ class CycleLQR:
             if excitation_margin and not dynamics:
                 raise ValueError("excitation_margin needs an MTG env with activation dynamics")
             result = tracking_ocp(env, periodic=True, excitation_bounds=dynamics,
-                                  excitation_margin=excitation_margin)
+                                  excitation_margin=excitation_margin, weights=ocp_weights)
         if not result.success:
             raise NominalCycleError(
                 f"the periodic contact-tracking OCP of {env.spec.id if env.spec else 'the env'}"

@@ -66,7 +66,7 @@ def open_loop_drift(env, ctrl, seeds, steps=500):
 
 def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1000,
                      plot=True, motion="walking", initial_activation="zero",
-                     excitation_margin=0.0, reset_on_ground=False):
+                     excitation_margin=0.0, reset_on_ground=False, ocp_weights=None):
     from ..control import CycleLQR
     from ..rl.evaluation import run_episodes, summarise
 
@@ -76,7 +76,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
     print(f"control-gait: {model}, {motion}: periodic contact-tracking OCP of the env's cycle, then "
           f"TVLQR ...", flush=True)
     t0 = time.perf_counter()
-    ctrl = CycleLQR.from_ocp(env, excitation_margin=excitation_margin)
+    ctrl = CycleLQR.from_ocp(env, excitation_margin=excitation_margin, ocp_weights=ocp_weights)
     build_s = time.perf_counter() - t0
     res = ctrl.result
     print(f"  OCP {res.mean_q_rmse_deg:.2f} deg from the reference ({res.solution.iterations} "
@@ -97,6 +97,7 @@ def run_control_gait(out_dir, model="TD", fitted_table=None, episodes=10, seed=1
            "initial_activation": initial_activation if model != "TD" else None,
            "excitation_margin": excitation_margin if model != "TD" else None,
            "reset_on_ground": reset_on_ground,
+           "ocp_weights": list(ocp_weights) if ocp_weights is not None else None,
            "controller": "periodic TVLQR around the periodic contact-tracking optimum",
            "ocp_mean_q_rmse_deg": res.mean_q_rmse_deg, "ocp_success": res.success,
            "ocp_iterations": res.solution.iterations, "ocp_solve_s": res.solution.solve_s,

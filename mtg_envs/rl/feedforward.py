@@ -24,14 +24,19 @@ from gymnasium import spaces
 
 
 def tracking_ocp(env, kind: str | None = None, periodic: bool = False,
-                 excitation_bounds: bool = False, excitation_margin: float = 0.0):
+                 excitation_bounds: bool = False, excitation_margin: float = 0.0,
+                 weights=None):
     """The tracking OCP (cost B, trapezoidal) of a gait env's own reference cycle on its
     own model and ground: with the env's smooth contact (``contact="smooth"``) the OCP's
     contact is the same law (``grf="contact"``, the contact-consistent optimum); with
     MuJoCo's contact, the measured GRF prescribed (the thesis' problem). ``kind``
     defaults to the env's; MTG tracking uses the env's MTG table (a fitted one is not
     Table 3), or Table 3 beside a torque-driven env. ``excitation_bounds``,
-    ``excitation_margin``: MTG only, :func:`mtg_envs.ocp.tracking.build`."""
+    ``excitation_margin``: MTG only, :func:`mtg_envs.ocp.tracking.build`. ``weights``: the
+    cost's weights instead of cost B's (MTG) or Table 4's (TD), :func:`mtg_envs.ocp.track`
+    (subject02's running: cost B's ``0.01 qddot^2`` and torque tracking pull its MTG
+    nominal 15 deg from the cycle; Table 6's cost A without qddot, ``(1, 0.1, 0.001, 0)``,
+    10 deg, and a TVLQR that runs: docs: your own data)."""
     from ..ocp import track
 
     base = env.unwrapped
@@ -39,7 +44,7 @@ def tracking_ocp(env, kind: str | None = None, periodic: bool = False,
     kwargs = ({"mtg_params": ocp_mtg_table(env), "excitation_bounds": excitation_bounds,
                "excitation_margin": excitation_margin} if kind == "MTG" else {})
     return track(base.cycle, base.model, kind, cost="B", scheme="trapezoidal",
-                 grf=ocp_grf(env), periodic=periodic, **kwargs)
+                 grf=ocp_grf(env), periodic=periodic, weights=weights, **kwargs)
 
 
 def ocp_grf(env) -> str:

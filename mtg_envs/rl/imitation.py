@@ -41,6 +41,8 @@ Keys: ``expert`` ("tvlqr"), ``trajectories`` (0), ``iterations`` (4), ``policy_i
 (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0), ``critic_warmup`` (env steps, 0: none),
 ``excitation_margin`` (``tvlqr`` on MTG envs with activation dynamics, 0.0: the
 nominal's excitations in ``[m, 1 - m]``, :meth:`~mtg_envs.control.CycleLQR.from_ocp`),
+``ocp_weights`` (``tvlqr``, []: the tracking OCP's own cost; else its weights, 4 for MTG
+envs, 3 for torque-driven ones, :func:`~mtg_envs.rl.feedforward.tracking_ocp`),
 ``bc_replay`` (minibatches per rollout, 0: none), ``bc_replay_decay`` (1.0),
 ``action_weights`` ([]: all 1).
 The imitation's env steps count as training steps (the learning curve's x axis starts
@@ -58,7 +60,7 @@ DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "policy_itera
             "steps": 20_000,
             "beta": 0.5, "noise": 0.0, "epochs": 20, "batch_size": 256, "learning_rate": 1e-3,
             "log_std": -2.0, "critic_warmup": 0, "excitation_margin": 0.0,
-            "bc_replay": 0, "bc_replay_decay": 1.0, "action_weights": []}
+            "bc_replay": 0, "bc_replay_decay": 1.0, "action_weights": [], "ocp_weights": []}
 #: Experts by name, and the env family each serves.
 EXPERTS = {"tvlqr": "gait", "ocp": "pendulum"}
 
@@ -103,6 +105,14 @@ def check(table: dict, where: str) -> None:
             for w in weights)):
         raise ValueError(f"{where}: [imitation] action_weights must be a list of positive "
                          f"numbers (one per agent action), got {weights!r}")
+    ocp_weights = table.get("ocp_weights", [])
+    if not (isinstance(ocp_weights, list) and all(
+            isinstance(w, (int, float)) and not isinstance(w, bool) and w >= 0 and np.isfinite(w)
+            for w in ocp_weights)):
+        raise ValueError(f"{where}: [imitation] ocp_weights must be a list of non-negative "
+                         f"numbers (the tracking OCP's cost weights), got {ocp_weights!r}")
+    if ocp_weights and expert != "tvlqr":
+        raise ValueError(f"{where}: [imitation] ocp_weights are the TVLQR expert's")
     noise = table.get("noise", DEFAULTS["noise"])
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{where}: [imitation] noise must be a non-negative std, got "
@@ -146,7 +156,7 @@ def agent_action_map(env):
     return to_agent
 
 
-def _make_expert(name, env, label, log, excitation_margin=0.0):
+def _make_expert(name, env, label, log, excitation_margin=0.0, ocp_weights=()):
     t0 = time.perf_counter()
     family = getattr(env.unwrapped, "task_family", None)
     if EXPERTS[name] != family:
@@ -155,10 +165,12 @@ def _make_expert(name, env, label, log, excitation_margin=0.0):
     if name == "tvlqr":
         from ..control import CycleLQR
 
-        expert = CycleLQR.from_ocp(env, excitation_margin=excitation_margin)
+        expert = CycleLQR.from_ocp(env, excitation_margin=excitation_margin,
+                                   ocp_weights=tuple(ocp_weights) or None)
         log(f"{label} imitation: expert built in {time.perf_counter() - t0:.1f} s (OCP "
             f"{expert.result.mean_q_rmse_deg:.2f} deg"
-            + (f", excitation margin {excitation_margin:g}" if excitation_margin else "") + ")")
+            + (f", excitation margin {excitation_margin:g}" if excitation_margin else "")
+            + (f", cost weights {list(ocp_weights)}" if ocp_weights else "") + ")")
     else:
         from ..control import PendulumOCPExpert
 
@@ -199,8 +211,10 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     env = make_single_env(config)
     to_agent = agent_action_map(env)
     weights = action_weights(opts, env.action_space.shape[0], config.name)  # before the expert
+    _check_ocp_weights(opts["ocp_weights"], env, config.name)
     env.reset(seed=seed)
-    expert = _make_expert(opts["expert"], env, label, log, opts["excitation_margin"])
+    expert = _make_expert(opts["expert"], env, label, log, opts["excitation_margin"],
+                          opts["ocp_weights"])
     rng = np.random.default_rng(seed)
     policy = model.policy
     optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
@@ -276,6 +290,17 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     stats.update({"steps": steps, "wall_s": time.perf_counter() - t0,
                   "expert": {k: float(v) for k, v in expert.stats.items()}})
     return stats
+
+
+def _check_ocp_weights(weights, env, name: str) -> None:
+    """``ValueError`` where ``[imitation] ocp_weights`` does not fit the env's tracking OCP."""
+    if not weights:
+        return
+    n = 4 if env.unwrapped.n_mtg else 3
+    if len(weights) != n:
+        raise ValueError(f"{name}: [imitation] ocp_weights has {len(weights)} weights; the "
+                         f"tracking OCP of {'an MTG' if n == 4 else 'a torque-driven'} env has "
+                         f"{n} ({'w1-w4, thesis Table 6' if n == 4 else 'w_q, w_tau, w_qddot'})")
 
 
 def action_weights(opts: dict, n_actions: int, name: str):

@@ -30,6 +30,8 @@ ROWS = {"gait-td-dagger-ppo": (2.87, 1.0), "gait-td-warm-ppo": (1.96, 1.0),
         "gait-mtg-fitted-daggerp-ground-ppo-seed2": (2.14, 1.0),
         "run-td-dagger-ppo": (4.51, 1.0), "run-td-dagger-ppo-seed1": (5.01, 1.0),
         "run-td-daggerp-ppo": (4.29, 1.0), "run-td-daggerp-ppo-seed1": (4.74, 1.0),
+        "run-mtg-fitted-daggerp-ground-ppo": (10.50, 1.0),
+        "run-mtg-fitted-daggerp-ground-ppo-seed2": (10.54, 1.0),
         "gait-td-assist-warm-ppo": (1.70, 1.0), "gait-td-assist-warm-ppo-seed2": (1.83, 1.0),
         "gait-mtg-assist-warm-ppo": (9.08, 1.0)}
 

@@ -99,24 +99,26 @@ def check(table: dict, where: str) -> None:
     if isinstance(decay, bool) or not (isinstance(decay, (int, float)) and 0 < decay <= 1):
         raise ValueError(f"{where}: [imitation] bc_replay_decay must be in (0, 1], got "
                          f"{decay!r}")
-    weights = table.get("action_weights", [])
-    if not (isinstance(weights, list) and all(
-            isinstance(w, (int, float)) and not isinstance(w, bool) and w > 0 and np.isfinite(w)
-            for w in weights)):
-        raise ValueError(f"{where}: [imitation] action_weights must be a list of positive "
-                         f"numbers (one per agent action), got {weights!r}")
-    ocp_weights = table.get("ocp_weights", [])
-    if not (isinstance(ocp_weights, list) and all(
-            isinstance(w, (int, float)) and not isinstance(w, bool) and w >= 0 and np.isfinite(w)
-            for w in ocp_weights)):
-        raise ValueError(f"{where}: [imitation] ocp_weights must be a list of non-negative "
-                         f"numbers (the tracking OCP's cost weights), got {ocp_weights!r}")
-    if ocp_weights and expert != "tvlqr":
+    _check_weights(table, "action_weights", where, "positive", "one per agent action")
+    _check_weights(table, "ocp_weights", where, "non-negative", "the tracking OCP's cost weights")
+    if table.get("ocp_weights") and expert != "tvlqr":
         raise ValueError(f"{where}: [imitation] ocp_weights are the TVLQR expert's")
     noise = table.get("noise", DEFAULTS["noise"])
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{where}: [imitation] noise must be a non-negative std, got "
                          f"{noise!r}")
+
+
+def _check_weights(table: dict, key: str, where: str, sign: str, what: str) -> None:
+    """``ValueError`` unless ``table[key]`` (if given) is a list of finite numbers, each
+    positive or non-negative as ``sign`` says."""
+    weights = table.get(key, [])
+    low_ok = (lambda w: w > 0) if sign == "positive" else (lambda w: w >= 0)
+    if not (isinstance(weights, list) and all(
+            isinstance(w, (int, float)) and not isinstance(w, bool) and np.isfinite(w)
+            and low_ok(w) for w in weights)):
+        raise ValueError(f"{where}: [imitation] {key} must be a list of {sign} numbers "
+                         f"({what}), got {weights!r}")
 
 
 def agent_action_map(env):

@@ -23,25 +23,23 @@ from mtg_envs.rl.evaluation import Policy, run_episodes, summarise
 from mtg_envs.rl.training import load_run
 
 
-def play(config, model, normalizer, episodes, timestep=None, folder=None):
-    """Summary of ``episodes`` report episodes, at ``timestep`` (s) if given."""
-    env = make_single_env(config, evaluation=True)
-    if timestep is not None:
-        base = env.unwrapped
-        skip = base.frame_skip * base.model.opt.timestep / timestep
-        if abs(skip - round(skip)) > 1e-9:
-            raise SystemExit(f"{timestep} s does not divide the env step {base.dt} s")
-        kwargs = {**config.env_kwargs, "xml_file": mjcf_with_timestep(base.fullpath, timestep,
-                                                                      folder),
-                  "frame_skip": int(round(skip))}
-        env.close()
-        env = make_single_env(dataclasses.replace(config, env_kwargs=kwargs), evaluation=True)
-        assert abs(env.unwrapped.model.opt.timestep - timestep) < 1e-12
+def finer(config, env, timestep, folder):
+    """``config`` with its env's MJCF copied at ``timestep`` (s) and the ``frame_skip``
+    that keeps ``env``'s step."""
+    base = env.unwrapped
+    skip = base.frame_skip * base.model.opt.timestep / timestep
+    if abs(skip - round(skip)) > 1e-9:
+        raise SystemExit(f"{timestep} s does not divide the env step {base.dt} s")
+    kwargs = {**config.env_kwargs, "xml_file": mjcf_with_timestep(base.fullpath, timestep, folder),
+              "frame_skip": int(round(skip))}
+    return dataclasses.replace(config, env_kwargs=kwargs)
+
+
+def play(env, model, normalizer, episodes):
+    """Summary of ``episodes`` report episodes of the policy in ``env``."""
     records = run_episodes(Policy(model, normalizer), env, episodes, seed=REPORT_SEED,
                            keep_trajectories=False)
-    step_s = env.unwrapped.model.opt.timestep
-    env.close()
-    return step_s, summarise(records)
+    return summarise(records)
 
 
 def main(argv=None):
@@ -52,12 +50,19 @@ def main(argv=None):
     args = ap.parse_args(argv)
     for folder in args.folders:
         config, model, normalizer, _ = load_run(folder)
+        default = make_single_env(config, evaluation=True)
         for timestep in [None, *args.timesteps]:
             with tempfile.TemporaryDirectory() as tmp:
-                step_s, s = play(config, model, normalizer, args.episodes, timestep, tmp)
+                env = default if timestep is None else make_single_env(
+                    finer(config, default, timestep, tmp), evaluation=True)
+                step_s = env.unwrapped.model.opt.timestep
+                s = play(env, model, normalizer, args.episodes)
+                if env is not default:
+                    env.close()
             print(f"{folder}: {step_s * 1e3:g} ms physics step, {100 * s['full_fraction']:.0f} % "
                   f"full, {s['mean_joint_tracking_rmse_deg']['mean']:.2f} deg mean joint RMSE, "
                   f"ended by {s['terminations'] or 'none'}", flush=True)
+        default.close()
 
 
 if __name__ == "__main__":

@@ -38,6 +38,7 @@ from mtg_envs.mtg.identify import TorqueSamples, identify, shortfall
 from mtg_envs.ocp import track
 from mtg_envs.ocp.tracking import COST_FUNCTIONS, body_weight
 from mtg_envs.rl.evaluation import run_episodes
+from mtg_envs.rl.feedforward import tracking_ocp
 
 COSTS = {"B": COST_FUNCTIONS["B"], "A, no qddot": COST_FUNCTIONS["A"][:3] + (0.0,)}
 MARGINS = (0.0, 0.02, 0.05)
@@ -63,12 +64,6 @@ def contact_td(cycle, model):
     qdot = r.solution.x[:, nq:2 * nq]
     return r, TorqueSamples.from_model_coordinates(HAT2D, r.q[:, cq], qdot[:, cq],
                                                    r.tau[:, ct])
-
-
-def merge(samples):
-    first = samples[0]
-    return TorqueSamples(first.joint_names, *(np.vstack([getattr(s, k) for s in samples])
-                                              for k in ("theta", "theta_dot", "tau")))
 
 
 def peaks(r, model):
@@ -129,7 +124,7 @@ def main(argv=None):
     with open(ranges_path, "w") as f:
         json.dump(CONTACT_RANGES, f, indent=1)
     others = [contact_td(trial.gait_cycle("calcn_r", index=k), model)[1] for k in (1, 2)]
-    fit = identify(merge(others), HAT2D, ranges_path)
+    fit = identify(TorqueSamples.concat(*others), HAT2D, ranges_path)
     tables["fitted on the contact optimum (ankle free)"] = fit.table
     ankle = {r["name"]: r["fitted"] for r in fit.parameters
              if r["group"] == "ankle_angle" and r["kind"] == "extensor"}
@@ -143,12 +138,11 @@ def main(argv=None):
           "vertical GRF RMSE % BW r/l), margins " + ", ".join(f"{m:g}" for m in MARGINS))
     for tname, table in tables.items():
         menv = gym.make("mtg_envs/GaitRunMTG-v1", mtg_params=table, reset_on_ground=True)
-        base = menv.unwrapped
         for cname, w in COSTS.items():
             row = []
-            for m in MARGINS:
-                r = track(base.cycle, base.model, "MTG", weights=w, grf="contact", periodic=True,
-                          mtg_params=table, excitation_bounds=True, excitation_margin=m)
+            for m in MARGINS:  # the nominal CycleLQR.from_ocp solves (the agent's expert's)
+                r = tracking_ocp(menv, periodic=True, excitation_bounds=True,
+                                 excitation_margin=m, weights=w)
                 key = f"{tname} | {cname} | {m:g}"
                 out["nominals"][key] = {"success": r.success, "status": r.status,
                                         "mean_q_rmse_deg": r.mean_q_rmse_deg,

@@ -56,7 +56,9 @@ def run(args) -> int:
     if args.model == "TD" and args.excitation_margin:
         raise UserError("--excitation-margin is for the MTG models (TD has no excitations)")
     if args.ocp_weights is not None:
-        n = 3 if args.model == "TD" else 4
+        from ..ocp.tracking import WEIGHT_NAMES
+
+        n = len(WEIGHT_NAMES["TD" if args.model == "TD" else "MTG"])
         if len(args.ocp_weights) != n or min(args.ocp_weights) < 0:
             raise UserError(f"--ocp-weights takes {n} non-negative weights for {args.model}, "
                             f"got {' '.join(f'{w:g}' for w in args.ocp_weights)}")

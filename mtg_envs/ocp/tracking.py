@@ -69,6 +69,9 @@ GRF_WEIGHT = 0.1
 #: Table 4 weights of the torque-driven cost: (w_q, w_tau, w_qddot).
 TD_WEIGHTS = (1.0, 0.1, 0.0)
 
+#: The cost weights a tracking problem of each kind takes (``weights`` of :func:`track`).
+WEIGHT_NAMES = {"TD": ("w_q", "w_tau", "w_qddot"), "MTG": ("w1", "w2", "w3", "w4")}
+
 #: Default mesh density, intervals per second: subject01's 60 Hz frames (one interval
 #: per frame there; a 1 kHz trial gets the same density, not 1000 intervals a second).
 MESH_DENSITY = 60.0
@@ -473,7 +476,7 @@ def track(cycle, model: mujoco.MjModel, kind="TD", cost="B", passive_and_damping
             raise ValueError("reserve_weight applies to MTG tracking only")
         checks.real("reserve_weight", reserve_weight, low=0, low_open=True)
     if weights is not None:
-        n = 3 if kind == "TD" else 4
+        n = len(WEIGHT_NAMES[kind])
         if len(weights) != n:
             raise ValueError(f"weights of {kind} tracking are {n} numbers, got {len(weights)}")
         for k, w in enumerate(weights):

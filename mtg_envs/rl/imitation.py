@@ -296,13 +296,16 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
 
 def _check_ocp_weights(weights, env, name: str) -> None:
     """``ValueError`` where ``[imitation] ocp_weights`` does not fit the env's tracking OCP."""
+    from ..ocp.tracking import WEIGHT_NAMES
+
     if not weights:
         return
-    n = 4 if env.unwrapped.n_mtg else 3
-    if len(weights) != n:
+    kind = "MTG" if env.unwrapped.n_mtg else "TD"
+    names = WEIGHT_NAMES[kind]
+    if len(weights) != len(names):
         raise ValueError(f"{name}: [imitation] ocp_weights has {len(weights)} weights; the "
-                         f"tracking OCP of {'an MTG' if n == 4 else 'a torque-driven'} env has "
-                         f"{n} ({'w1-w4, thesis Table 6' if n == 4 else 'w_q, w_tau, w_qddot'})")
+                         f"tracking OCP of {'an MTG' if kind == 'MTG' else 'a torque-driven'} "
+                         f"env has {len(names)} ({', '.join(names)})")
 
 
 def action_weights(opts: dict, n_actions: int, name: str):

@@ -68,6 +68,9 @@ def test_the_expert_plays_the_fixed_horizon_optimum_in_the_env(kind):
     env.reset(seed=0, options={"q_ini": q_ini, "q_fin": q_fin})
     expert.reset()
     obs_d, act_d = expert.demonstration()
+    # from the reset state, the solution's cost is the task's fixed-horizon optimum
+    # (what relative_cost divides the task's labels by)
+    assert expert.last_cost == pytest.approx(opt.cost, rel=1e-4)
     assert obs_d.shape == (40, 4) and act_d.shape == (40, env.action_space.shape[0])
     np.testing.assert_allclose(obs_d[0], env.unwrapped._get_obs(), atol=1e-9)
     np.testing.assert_allclose(act_d[0], expert(), atol=1e-6)
@@ -110,8 +113,9 @@ def test_imitation_tables_are_checked():
 
 
 def test_behaviour_cloning_and_dagger_fit_the_policy_to_the_expert(tmp_path):
-    """A short run of pendulum-td-goal-dagger-ppo's pipeline on a 0.2 s horizon: the
-    imitated policy's actions on its labelled states match the expert's."""
+    """A short run of pendulum-td-goal-dagger-ppo's pipeline on a 0.2 s horizon, the
+    labels weighted by their task's optimum (``relative_cost``): the imitated policy's
+    actions on its labelled states match the expert's."""
     from test_rl import tiny
 
     from mtg_envs.rl.config import load_config
@@ -120,7 +124,7 @@ def test_behaviour_cloning_and_dagger_fit_the_policy_to_the_expert(tmp_path):
     cfg = load_config("pendulum-td-goal-dagger-ppo")
     cfg = tiny(cfg, env_kwargs={**cfg.env_kwargs, "horizon": 0.2},
                imitation={**cfg.imitation, "trajectories": 20, "iterations": 1, "steps": 100,
-                          "critic_warmup": 64, "epochs": 200})
+                          "critic_warmup": 64, "epochs": 200, "relative_cost": True})
     run = train(cfg, seed=1, run_dir=str(tmp_path / "run"))
     import json
     import os
@@ -132,6 +136,8 @@ def test_behaviour_cloning_and_dagger_fit_the_policy_to_the_expert(tmp_path):
     # fitted: far below the error of predicting the mean label
     assert im["behaviour_cloning"]["loss"] < 0.2 * im["behaviour_cloning"]["label_variance"]
     assert im["expert"]["solves"] >= 100  # (0.2 s cannot reach some goals: "failed")
+    J = im["task_optimum"]  # every label's task optimum known (none NaN)
+    assert 0 < J["min"] <= J["median"] <= J["max"] and J["floor"] == 0.01
     first = open(os.path.join(run, "eval.csv")).read().splitlines()[1]
     assert first.startswith("100,")  # the learning curve starts after the imitation
     # the imitated policy, before RL, is a checkpoint that exports as a policy

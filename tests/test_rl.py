@@ -309,6 +309,14 @@ def test_imitation_tables_are_checked():
             parse_config({**base, "imitation": {"ocp_weights": bad}}, "x")
     with pytest.raises(ConfigError, match="ocp_weights are the TVLQR expert's"):
         parse_config({**base, "imitation": {"expert": "ocp", "ocp_weights": [1, 0.1, 0]}}, "x")
+    with pytest.raises(ConfigError, match="relative_cost must be true or false"):
+        parse_config({**base, "imitation": {"expert": "ocp", "relative_cost": 1}}, "x")
+    with pytest.raises(ConfigError, match='relative_cost needs expert = "ocp"'):
+        parse_config({**base, "imitation": {"relative_cost": True}}, "x")
+    for bad in (0, -0.1, float("nan"), True):
+        with pytest.raises(ConfigError, match="relative_cost_floor must be a positive number"):
+            parse_config({**base, "imitation": {"expert": "ocp",
+                                                "relative_cost_floor": bad}}, "x")
 
 
 def test_ocp_weights_must_fit_the_envs_tracking_ocp():
@@ -362,6 +370,33 @@ def test_weighted_behaviour_cloning_fits_the_heavy_action_first():
     env.close()
 
 
+def test_label_weights_pull_the_fit_to_the_heavier_labels():
+    """Per-label weights (``relative_cost``'s 1 / J*): the same states labelled 0.2 nine
+    times as heavily as 0.8 are fitted at the weighted mean 0.26, not the plain 0.5."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    from mtg_envs.rl.imitation import _fit
+
+    env = gym.make("mtg_envs/PendulumTorque-v1")
+    X = np.random.default_rng(0).normal(size=(128, 4)).astype(np.float32)
+    X2 = np.concatenate([X, X])
+    Y = np.concatenate([np.full((128, 1), 0.2), np.full((128, 1), 0.8)]).astype(np.float32)
+    w = np.concatenate([np.full(128, 1.8), np.full(128, 0.2)])  # mean 1
+
+    def fitted(label_weights):
+        model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+        optim = torch.optim.Adam(model.policy.parameters(), lr=3e-3)
+        _fit(model.policy, optim, X2, Y, 60, 64, np.random.default_rng(0), None,
+             label_weights)
+        return float(model.policy.predict(X, deterministic=True)[0].mean())
+
+    assert fitted(None) == pytest.approx(0.5, abs=0.05)
+    assert fitted(w) == pytest.approx(0.26, abs=0.05)
+    env.close()
+
+
 def test_bc_replay_pulls_the_actor_to_the_labels_after_each_rollout_not_while_frozen():
     """The replay callback: after a rollout the policy's action mean is nearer the labels;
     while the critic warms up (actor frozen) nothing moves."""
@@ -383,8 +418,8 @@ def test_bc_replay_pulls_the_actor_to_the_labels_after_each_rollout_not_while_fr
         with torch.no_grad():
             return float(np.mean((model.policy.predict(X, deterministic=True)[0] - Y) ** 2))
 
-    assert bc_replay(model, cfg.replace(imitation={"expert": "ocp"}), [(X, Y)], 0) is None
-    cb = bc_replay(model, cfg, [(X, Y)], 0)
+    assert bc_replay(model, cfg.replace(imitation={"expert": "ocp"}), [(X, Y, None)], 0) is None
+    cb = bc_replay(model, cfg, [(X, Y, None)], 0)
     cb.init_callback(model)
     before = error()
     for p in _actor_parameters(model.policy):

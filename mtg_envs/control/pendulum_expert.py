@@ -55,6 +55,9 @@ class PendulumOCPExpert:
         self._nlps: dict[int, object] = {}
         self._last = None  # (steps left, Solution) of the previous call
         self.stats = {"solves": 0, "failed": 0, "iterations": 0, "solve_s": 0.0, "setup_s": 0.0}
+        #: Table 1's cost of the latest solution (from the state it was asked at to rest at
+        #: the goal); after an episode's first call, the task's fixed-horizon optimum.
+        self.last_cost = float("nan")
 
     def reset(self) -> None:
         """Forget the warm start (call after the env's reset; done automatically when the
@@ -105,6 +108,7 @@ class PendulumOCPExpert:
         self.stats["iterations"] += sum(s.iterations for s in tried)
         self.stats["solve_s"] += time.perf_counter() - t0
         self._last = (steps, sol)
+        self.last_cost = float(sol.cost)
         return sol
 
     def _straight_guess(self, nlp, x0, q_fin, T, amp):

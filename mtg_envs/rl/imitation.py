@@ -22,7 +22,12 @@ state with the expert's action; the policy's action mean is fitted to all labels
 from the labelled states; with ``action_weights``, one weight per agent action, the
 squared error of each action weighted: the running cost's curvature in that action, so
 that the fit is tightest where an error costs most, e.g. the pendulum's reserve torque,
-whose normalised unit is 10 N m and costs 100 times an MTG activation's). Labels are mapped into the agent's action units through the
+whose normalised unit is 10 N m and costs 100 times an MTG activation's; with
+``relative_cost`` (``ocp`` only), each label's squared error divided by its task's
+fixed-horizon optimum ``J*``, floored at ``relative_cost_floor``, the weights normalised
+to mean 1: the fit's loss then weighs an action error as the evaluation's cost ratio
+does, where a task whose optimum is small, e.g. a small move near the bottom, turns the
+same absolute excess into a larger ratio). Labels are mapped into the agent's action units through the
 env's wrappers (``RescaleAction``, :class:`~mtg_envs.rl.envs.ReciprocalActivation`).
 The observation statistics are frozen at the imitation's (the policy was fitted on them),
 the policy's exploration noise is set to ``log_std`` before fine-tuning, and for
@@ -44,7 +49,8 @@ nominal's excitations in ``[m, 1 - m]``, :meth:`~mtg_envs.control.CycleLQR.from_
 ``ocp_weights`` (``tvlqr``, []: the tracking OCP's own cost; else its weights, 4 for MTG
 envs, 3 for torque-driven ones, :func:`~mtg_envs.rl.feedforward.tracking_ocp`),
 ``bc_replay`` (minibatches per rollout, 0: none), ``bc_replay_decay`` (1.0),
-``action_weights`` ([]: all 1).
+``action_weights`` ([]: all 1), ``relative_cost`` (false), ``relative_cost_floor`` (0.01, the
+cost's units).
 The imitation's env steps count as training steps (the learning curve's x axis starts
 after them), and its wall time, every expert solve included, as the run's; the
 demonstrations' OCP solves are no env steps and are reported apart (``stats``).
@@ -60,7 +66,8 @@ DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "policy_itera
             "steps": 20_000,
             "beta": 0.5, "noise": 0.0, "epochs": 20, "batch_size": 256, "learning_rate": 1e-3,
             "log_std": -2.0, "critic_warmup": 0, "excitation_margin": 0.0,
-            "bc_replay": 0, "bc_replay_decay": 1.0, "action_weights": [], "ocp_weights": []}
+            "bc_replay": 0, "bc_replay_decay": 1.0, "action_weights": [], "ocp_weights": [],
+            "relative_cost": False, "relative_cost_floor": 0.01}
 #: Experts by name, and the env family each serves.
 EXPERTS = {"tvlqr": "gait", "ocp": "pendulum"}
 
@@ -103,6 +110,17 @@ def check(table: dict, where: str) -> None:
     _check_weights(table, "ocp_weights", where, "non-negative", "the tracking OCP's cost weights")
     if table.get("ocp_weights") and expert != "tvlqr":
         raise ValueError(f"{where}: [imitation] ocp_weights are the TVLQR expert's")
+    if not isinstance(table.get("relative_cost", False), bool):
+        raise ValueError(f"{where}: [imitation] relative_cost must be true or false, got "
+                         f"{table['relative_cost']!r}")
+    if table.get("relative_cost") and expert != "ocp":
+        raise ValueError(f"{where}: [imitation] relative_cost needs expert = \"ocp\" (the "
+                         "task's optimum divides each label's error)")
+    floor = table.get("relative_cost_floor", DEFAULTS["relative_cost_floor"])
+    if isinstance(floor, bool) or not (isinstance(floor, (int, float)) and np.isfinite(floor)
+                                       and floor > 0):
+        raise ValueError(f"{where}: [imitation] relative_cost_floor must be a positive "
+                         f"number, got {floor!r}")
     noise = table.get("noise", DEFAULTS["noise"])
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{where}: [imitation] noise must be a non-negative std, got "
@@ -181,8 +199,9 @@ def _make_expert(name, env, label, log, excitation_margin=0.0, ocp_weights=()):
 
 
 def _demonstrations(expert, env, n, seed, to_agent, label, log):
-    """Observations and agent actions of ``n`` OCP solutions from the env's reset states."""
-    obs, act = [], []
+    """Observations, agent actions and the task's optimum (one per row) of ``n`` OCP
+    solutions from the env's reset states."""
+    obs, act, cost = [], [], []
     t0 = time.perf_counter()
     for k in range(n):
         env.reset(seed=seed + k)
@@ -190,16 +209,18 @@ def _demonstrations(expert, env, n, seed, to_agent, label, log):
         o, a = expert.demonstration()
         obs.append(o)
         act.append(np.array([to_agent(u) for u in a]))
+        cost.append(np.full(len(o), expert.last_cost))
         if (k + 1) % max(1, n // 5) == 0:
             log(f"{label} behaviour cloning: {k + 1}/{n} OCP solutions "
                 f"({time.perf_counter() - t0:.0f} s)")
-    return np.concatenate(obs), np.concatenate(act)
+    return np.concatenate(obs), np.concatenate(act), np.concatenate(cost)
 
 
 def pretrain(model, venv, config, seed: int, log=print, labels: list | None = None) -> dict:
     """Behaviour cloning and DAgger on ``model``'s policy (see the module doc); returns
     the statistics. ``labels``: a list that receives ``(observations normalised as the
-    policy sees them, actions)`` of every label, for :func:`bc_replay`."""
+    policy sees them, actions, per-label weights or None)`` of every label, for
+    :func:`bc_replay`."""
     import torch
 
     from .envs import make_single_env
@@ -221,7 +242,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     policy = model.policy
     optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     low, high = env.action_space.low, env.action_space.high
-    obs_all, act_all = [], []
+    obs_all, act_all, cost_all = [], [], []  # cost: each label's task optimum J*
     steps, episodes, episode_seed = 0, 0, seed
     stats = {"iterations": []}
 
@@ -231,18 +252,27 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
         if hasattr(venv, "obs_rms"):
             venv.obs_rms.update(X_new)
         Xn = venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X
-        loss = _fit(policy, optim, Xn, Y, opts["epochs"], opts["batch_size"], rng, weights)
+        loss = _fit(policy, optim, Xn, Y, opts["epochs"], opts["batch_size"], rng, weights,
+                    task_weights(np.concatenate(cost_all)))
         spread = float(np.mean(Y.var(axis=0)))  # the MSE of predicting the mean label
         log(f"{label} imitation {what}: {len(X)} labelled states, action MSE {loss:.4g} "
             f"(labels' variance {spread:.4g})")
         return len(X), loss, spread
 
+    def task_weights(cost):
+        """Each label's weight (mean 1) with ``relative_cost``, else None."""
+        if not opts["relative_cost"]:
+            return None
+        w = 1.0 / np.maximum(cost, opts["relative_cost_floor"])
+        return w / w.mean()
+
     first = 0
     if opts["trajectories"]:
-        X, Y = _demonstrations(expert, env, opts["trajectories"], 10_000_000 + seed,
-                               to_agent, label, log)
+        X, Y, J = _demonstrations(expert, env, opts["trajectories"], 10_000_000 + seed,
+                                  to_agent, label, log)
         obs_all.append(X)
         act_all.append(Y)
+        cost_all.append(J)
         n, loss, spread = fit(X, f"behaviour cloning on {opts['trajectories']} OCP solutions")
         stats["behaviour_cloning"] = {"solutions": opts["trajectories"], "samples": n,
                                       "loss": loss, "label_variance": spread,
@@ -254,9 +284,12 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
         obs, _ = env.reset(seed=episode_seed)
         _reset(expert)
         episode_seed += 1
-        X_it, Y_it = [], []
+        X_it, Y_it, J_it = [], [], []
+        task_cost = None  # the episode's first answer is from its reset state
         for _ in range(opts["steps"]):
             u_exp = to_agent(expert())
+            if task_cost is None:
+                task_cost = getattr(expert, "last_cost", np.nan)
             if rng.random() < beta:
                 action = u_exp
             else:
@@ -267,6 +300,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
                                  low, high)
             X_it.append(obs)
             Y_it.append(u_exp)
+            J_it.append(task_cost)
             obs, _, terminated, truncated, _ = env.step(action)
             steps += 1
             if terminated or truncated:
@@ -274,8 +308,10 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
                 obs, _ = env.reset(seed=episode_seed)
                 _reset(expert)
                 episode_seed += 1
+                task_cost = None
         obs_all.append(np.array(X_it))
         act_all.append(np.array(Y_it))
+        cost_all.append(np.array(J_it, float))
         n, loss, spread = fit(obs_all[-1], f"{it + 1}/{total} (beta {beta:.3g})")
         stats["iterations"].append({"beta": beta, "samples": n, "loss": loss,
                                     "label_variance": spread, "episodes_ended": episodes})
@@ -287,7 +323,12 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     if labels is not None and opts["bc_replay"] and obs_all:
         X = np.concatenate(obs_all)
         labels.append((venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X,
-                       np.clip(np.concatenate(act_all).astype(np.float32), low, high)))
+                       np.clip(np.concatenate(act_all).astype(np.float32), low, high),
+                       task_weights(np.concatenate(cost_all))))
+    if opts["relative_cost"] and cost_all:
+        J = np.concatenate(cost_all)
+        stats["task_optimum"] = {"min": float(J.min()), "median": float(np.median(J)),
+                                 "max": float(J.max()), "floor": opts["relative_cost_floor"]}
     env.close()
     stats.update({"steps": steps, "wall_s": time.perf_counter() - t0,
                   "expert": {k: float(v) for k, v in expert.stats.items()}})
@@ -389,8 +430,9 @@ def bc_replay(model, config, labels, seed: int):
     if not opts["bc_replay"] or not labels:
         return None
     policy = model.policy
-    X, Y = (torch.as_tensor(a, dtype=torch.float32) for a in labels[0])
-    weights = action_weights(opts, Y.shape[1], config.name)
+    X, Y = (torch.as_tensor(a, dtype=torch.float32) for a in labels[0][:2])
+    weights = _label_weights(action_weights(opts, Y.shape[1], config.name), labels[0][2],
+                             len(X))
     optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     rng = np.random.default_rng(seed + 7)
     actor = _actor_parameters(policy)
@@ -422,26 +464,41 @@ def _action_mean(policy, X):
     return policy.action_net(latent)
 
 
-def _bc_step(policy, optim, X, Y, idx, weights=None):
-    """One minibatch step of the action mean towards the labels ``Y[idx]`` (the squared
-    errors weighted per action by ``weights``, if given)."""
+def _label_weights(per_action, per_label, n):
+    """The squared errors' weights: ``per_action`` (a tensor, or None) times ``per_label``
+    (an array of ``n``, or None) as an ``(n, actions)`` or ``(actions,)`` tensor; None
+    for neither."""
     import torch
 
+    if per_label is None:
+        return per_action
+    w = torch.as_tensor(per_label, dtype=torch.float32)[:, None]
+    return w if per_action is None else w * per_action
+
+
+def _bc_step(policy, optim, X, Y, idx, weights=None):
+    """One minibatch step of the action mean towards the labels ``Y[idx]`` (the squared
+    errors weighted by ``weights``, if given: per action, or per label and action)."""
     sq = (_action_mean(policy, X[idx]) - Y[idx]) ** 2
-    loss = torch.mean(sq if weights is None else sq * weights)
+    if weights is not None:
+        sq = sq * (weights[idx] if weights.dim() == 2 else weights)
+    loss = sq.mean()
     optim.zero_grad()
     loss.backward()
     optim.step()
 
 
-def _fit(policy, optim, X, Y, epochs, batch_size, rng, weights=None) -> float:
-    """Fit the policy's action mean to ``Y`` on normalised observations ``X``; returns the
-    (unweighted) mean squared error."""
+def _fit(policy, optim, X, Y, epochs, batch_size, rng, weights=None,
+         label_weights=None) -> float:
+    """Fit the policy's action mean to ``Y`` on normalised observations ``X`` (squared
+    errors weighted per action by ``weights`` and per label by ``label_weights``, if
+    given); returns the (unweighted) mean squared error."""
     import torch
 
     Xt = torch.as_tensor(X, dtype=torch.float32)
     Yt = torch.as_tensor(Y, dtype=torch.float32)
     n = len(Xt)
+    weights = _label_weights(weights, label_weights, n)
     policy.set_training_mode(True)
     for _ in range(epochs):
         order = torch.as_tensor(rng.permutation(n))

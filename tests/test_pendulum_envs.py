@@ -142,6 +142,23 @@ def test_reward_is_table1_running_cost_plus_goal():
         -(info["cost_torque"] + info["cost_activation"] + info["cost_reserve"]))
 
 
+def test_reserve_limit_bounds_the_reserve_in_the_action_space_and_the_simulation():
+    """``reserve_limit``: the reserve's action bound and the actuator's ctrlrange (an
+    action beyond it is clipped, and costs as clipped); refused without the reserve."""
+    env = gym.make(MTG, reserve=True, reserve_limit=0.5, frame_skip=1).unwrapped
+    assert env.reserve_limit == 0.5 and env.action_space.high[2] == np.float32(0.5)
+    assert gym.make(MTG, reserve=True).unwrapped.reserve_limit == 10.0  # the MJCF's
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.float32([0.0, 0.0, 3.0]))
+    assert info["tau_reserve"] == pytest.approx(0.5)
+    assert info["cost_reserve"] == pytest.approx(env.model.opt.timestep * 0.25)
+    with pytest.raises(ValueError, match="reserve_limit bounds the reserve actuator: it "
+                                         "needs reserve=True"):
+        gym.make(MTG, reserve_limit=1.0)
+    with pytest.raises(ValueError, match=r"reserve_limit must be in \(0, inf\)"):
+        gym.make(MTG, reserve=True, reserve_limit=0.0)
+
+
 def test_activation_dynamics():
     env = gym.make(MTG, activation_dynamics=True, frame_skip=1).unwrapped
     obs, _ = env.reset(seed=0)

@@ -77,6 +77,33 @@ def test_the_expert_plays_the_fixed_horizon_optimum_in_the_env(kind):
     np.testing.assert_allclose(obs_d[:, 3], 0.4 - 0.01 * np.arange(40), atol=1e-12)
 
 
+def test_the_ocps_reserve_bound_is_the_envs():
+    """The OCP's default reserve bound is the MJCF's ctrlrange; an env's ``reserve_limit``
+    becomes its expert's and its evaluation's OCP bound. Simulation I's optimum uses at
+    most 0.07 N m of reserve: a 1 N m bound leaves it, a 0.02 N m one costs more."""
+    from mtg_envs.control import PendulumOCPExpert
+    from mtg_envs.control.pendulum_expert import reserve_bound
+    from mtg_envs.ocp import predict
+    from mtg_envs.ocp.pendulum import RESERVE_LIMIT
+
+    kw = dict(reserve=True, smooth_fv=True)
+    assert gym.make("mtg_envs/PendulumMTG-v1", **kw).unwrapped.reserve_limit == RESERVE_LIMIT
+    env = gym.make("mtg_envs/PendulumMTG-v1", reserve_limit=1.0, horizon=0.3, **kw)
+    assert reserve_bound(env) == {"reserve_limit": 1.0}
+    assert reserve_bound(gym.make("mtg_envs/PendulumTorque-v1")) == {}
+    expert = PendulumOCPExpert(env)
+    env.reset(seed=0)
+    expert()
+    nlp = next(iter(expert._nlps.values()))
+    assert list(nlp.problem.u_bounds[1][:2]) == [100, 1.0]
+    opt = {r: predict("MTG", final_time=1.0, intervals=50, starts=[(1.0, 0.0)], reserve_limit=r)
+           for r in (RESERVE_LIMIT, 1.0, 0.02)}
+    assert np.abs(opt[RESERVE_LIMIT].u[:, 1]).max() < 0.1
+    assert opt[1.0].cost == pytest.approx(opt[RESERVE_LIMIT].cost, rel=1e-6)
+    assert opt[0.02].cost > opt[RESERVE_LIMIT].cost * (1 + 1e-4)
+    assert np.abs(opt[0.02].u[:, 1]).max() <= 0.02 + 1e-9
+
+
 def test_the_expert_needs_the_ocps_problem():
     from mtg_envs.control import PendulumOCPExpert
 

@@ -16,7 +16,8 @@ its first solution in a few IPOPT iterations).
 The action is the control's mean over the env step (Simpson's rule over the interval,
 which an env step holds constant): ``M_z`` (TD) or the flexor and extensor activations
 and ``tau_reserve`` (MTG). The MTG env must be the OCP's problem: reserve, C2-smoothed
-fV, no activation dynamics, no passive element or damping (``ValueError`` otherwise).
+fV, no activation dynamics, no passive element or damping (``ValueError`` otherwise);
+its reserve's bound is the env's (``reserve_limit``).
 Near the end of an episode, a state that cannot reach rest at the goal in the time left
 makes the OCP infeasible: IPOPT's last iterate (saturated controls towards the goal) is
 used and counted in ``stats["failed"]``.
@@ -30,6 +31,12 @@ import numpy as np
 
 #: Detour amplitudes (rad) of the first solve of an episode (as the OCP's STARTS).
 DETOURS = (0.0, 1.0, -1.0)
+
+
+def reserve_bound(env) -> dict:
+    """The OCP keyword that gives it ``env``'s reserve bound (``{}`` for a TD env)."""
+    limit = getattr(env.unwrapped, "reserve_limit", None)
+    return {} if limit is None else {"reserve_limit": limit}
 
 
 class PendulumOCPExpert:
@@ -72,7 +79,8 @@ class PendulumOCPExpert:
             from ..ocp.transcription import transcribe
 
             problem = build(self.kind, 0.0, 0.0, intervals=steps, final_time=steps * self.base.dt,
-                            mtg_params=getattr(self, "_mtg_params", PENDULUM))
+                            mtg_params=getattr(self, "_mtg_params", PENDULUM),
+                            **reserve_bound(self.base))
             # warm-started re-solves start near the optimum: a small initial barrier
             # parameter halves IPOPT's iterations (TD 8 -> 4, MTG 20 -> 11, measured)
             nlp = transcribe(problem, self.scheme, tol=self.tol,

@@ -280,6 +280,9 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
 
     Extra keyword arguments (besides those of :class:`_PendulumEnv`):
         reserve: add ``tau_reserve`` in [-10, 10] N m as a third action; default False.
+        reserve_limit: the reserve's bound in N m (``tau_reserve`` in
+            ``[-reserve_limit, reserve_limit]``; the actuator's ctrlrange and the action
+            space); default None: the MJCF's (10 N m). Needs ``reserve=True``.
         activation_dynamics: actions are excitations driving first-order activation
             dynamics (tau_act 15 ms, tau_deact 60 ms); default False (action = activation).
         passive, damping, smooth_fv: MTG switches (:class:`~mtg_envs.mtg.MTGOptions`);
@@ -309,14 +312,20 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
                  reset_noise_scale=0.0, task_range=None, reserve=False,
                  activation_dynamics=False, passive=False, damping=False, smooth_fv=False,
                  mtg_params: MTGSet = PENDULUM, mtg_backend="auto", mtg_implicit=True,
-                 **kwargs):
+                 reserve_limit=None, **kwargs):
         utils.EzPickle.__init__(self, xml_file, frame_skip, preset, q_ini, q_fin, horizon,
                                 goal_weight, goal_velocity_weight, reset_noise_scale,
                                 task_range, reserve, activation_dynamics, passive, damping,
-                                smooth_fv, mtg_params, mtg_backend, mtg_implicit, **kwargs)
+                                smooth_fv, mtg_params, mtg_backend, mtg_implicit,
+                                reserve_limit, **kwargs)
         from ..mtg import load_table
 
         self._reserve = flag("reserve", reserve)
+        if reserve_limit is not None:
+            reserve_limit = real("reserve_limit", reserve_limit, low=0, low_open=True)
+            if not self._reserve:
+                raise ValueError("reserve_limit bounds the reserve actuator: it needs "
+                                 "reserve=True")
         mtg_kwargs = dict(mtgs=load_table(mtg_params),
                           mtg_options=MTGOptions(passive=passive, damping=damping,
                                                  smooth_fv=smooth_fv),
@@ -330,6 +339,9 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
                                              "hinge_reserve")
         if self._reserve_id < 0:
             raise ValueError(f"{xml_file}: no actuator 'hinge_reserve'")
+        if reserve_limit is not None:
+            self.model.actuator_ctrlrange[self._reserve_id] = (-reserve_limit, reserve_limit)
+            self.model.actuator_ctrllimited[self._reserve_id] = 1
         self._substeps = []
         self._set_action_space()
 
@@ -342,6 +354,13 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
         self.action_space = spaces.Box(np.float32(low), np.float32(high), dtype=np.float32)
         self._set_action_bounds()
         return self.action_space
+
+    @property
+    def reserve_limit(self) -> float | None:
+        """The reserve's bound in N m (``None`` without the reserve)."""
+        if not self._reserve:
+            return None
+        return float(self.model.actuator_ctrlrange[self._reserve_id, 1])
 
     def _apply(self, action):
         reserve = action[2] if self._reserve else 0.0

@@ -66,7 +66,7 @@ def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED, random_tasks=None):
     if family == "pendulum":
         per_task = []
         for r in records:
-            sol = pendulum_ocp(kind, r["task"])
+            sol = pendulum_ocp(kind, r["task"], env)
             r["ocp"] = sol
             per_task.append({"task": {k: float(v) for k, v in r["task"].items()},
                              "rl_cost": r["cost"], "ocp_cost": sol.cost,

@@ -1,8 +1,9 @@
 """The thesis' predictive pendulum problem (Table 1), torque-driven and MTG-driven.
 
 States ``q, qdot`` (``|q| <= pi/2``, ``|qdot| <= 100``); controls ``qddot``
-(``|qddot| <= 100``) and ``M_z`` in [-10, 10] N m (TD) or ``tau_reserve`` in [-10, 10]
-N m and the two activations in [0, 1] (MTG). Path constraint: the joint torque of the
+(``|qddot| <= 100``) and ``M_z`` in [-10, 10] N m (TD) or ``tau_reserve`` in
+``[-reserve_limit, reserve_limit]`` (10 N m, the MJCF's ctrlrange, unless an env bounds it
+tighter) and the two activations in [0, 1] (MTG). Path constraint: the joint torque of the
 MJCF's inverse dynamics (``assets/pendulum.xml``) equals ``M_z`` (TD) or
 ``tau_MF + tau_ME + tau_reserve`` (MTG, thesis eq. 1-4 with the C2 smoothed fV). Cost:
 ``0.1 tau^2 + 0.01 qddot^2`` (TD), ``0.1 tau^2 + a_F^2 + a_E^2 + tau_reserve^2`` (MTG),
@@ -27,6 +28,9 @@ from . import checks
 from .transcription import SCHEMES, Problem, solve
 
 T_MIN, T_MAX = 0.2, 4.0
+#: The reserve's bound by default, N m: hinge_reserve's ctrlrange in assets/pendulum_mtg.xml
+#: (tests/test_pendulum_expert.py checks that they agree).
+RESERVE_LIMIT = 10.0
 #: The pendulum's joint range (pendulum_body.xml), rad.
 Q_LIMIT = math.pi / 2
 
@@ -41,7 +45,7 @@ STARTS = ((1.0, 0.0), (1.5, 1.0), (1.5, -1.0), (2.5, 1.0), (2.5, -1.0), (3.5, 1.
 
 def build(kind: str, q_ini: float, q_fin: float, intervals: int = 50,
           start=STARTS[0], final_time: float | None = None, mtg_params=PENDULUM,
-          time_bounds=(T_MIN, T_MAX)) -> Problem:
+          time_bounds=(T_MIN, T_MAX), reserve_limit: float = RESERVE_LIMIT) -> Problem:
     model = mujoco.MjModel.from_xml_path(asset_path("pendulum.xml"))
     ID = inverse_dynamics(model)
     q, v, qdd = ca.SX.sym("q"), ca.SX.sym("v"), ca.SX.sym("qdd")
@@ -62,7 +66,7 @@ def build(kind: str, q_ini: float, q_fin: float, intervals: int = 50,
         _, tau_mtg = joint_torques(q, v, a, mtg_params.arrays(), MTGOptions(smooth_fv=True))
         g = tau - (tau_mtg[0] + tau_mtg[1] + res)
         L = 0.1 * tau**2 + ca.sumsqr(a) + res**2
-        ulo, uhi = [-100, -10, 0, 0], [100, 10, 1, 1]
+        ulo, uhi = [-100, -reserve_limit, 0, 0], [100, reserve_limit, 1, 1]
         outputs = {"tau": ca.Function("tau", [x, u, p], [tau]),
                    "mtg": ca.Function("mtg", [x, u, p], [tau_mtg]),
                    "reserve": ca.Function("reserve", [x, u, p], [res])}
@@ -94,7 +98,8 @@ def build(kind: str, q_ini: float, q_fin: float, intervals: int = 50,
 def predict(kind: str, simulation: str = "I", scheme: str = "hermite-simpson",
             intervals: int = 50, starts=STARTS, final_time: float | None = None,
             q_ini: float | None = None, q_fin: float | None = None, mtg_params=PENDULUM,
-            time_bounds=(T_MIN, T_MAX), **solver_kwargs):
+            time_bounds=(T_MIN, T_MAX), reserve_limit: float = RESERVE_LIMIT,
+            **solver_kwargs):
     """Solve one of the thesis' simulations I-IV (Figure 13) for the TD or MTG model.
 
     Solved from every initial guess in ``starts``; the converged solution of lowest cost
@@ -106,7 +111,8 @@ def predict(kind: str, simulation: str = "I", scheme: str = "hermite-simpson",
     ``final_time`` (s) fixes the horizon instead of leaving it free in ``time_bounds``
     (default ``[T_MIN, T_MAX]``; the starts' time guesses are then unused, their detours
     still differ). ``q_ini``/``q_fin`` (rad) replace the simulation's angles;
-    ``mtg_params`` the MTG table (e.g. another ``qdot_max``). Every start's solution is
+    ``mtg_params`` the MTG table (e.g. another ``qdot_max``); ``reserve_limit`` (N m, MTG)
+    the reserve's bound (an env's ``reserve_limit``). Every start's solution is
     kept in ``extra["solutions"]`` (same order as ``extra["starts"]``).
     """
     checks.choice("kind", kind, ("TD", "MTG"))
@@ -132,6 +138,7 @@ def predict(kind: str, simulation: str = "I", scheme: str = "hermite-simpson",
     checks.solver_options(**{k: v for k, v in solver_kwargs.items()
                              if k in ("tol", "max_iter", "print_level", "linear_solver",
                                       "ipopt_options")})
+    reserve_limit = checks.real("reserve_limit", reserve_limit, low=0, low_open=True)
     sim_ini, sim_fin = preset(simulation)
     lim = Q_LIMIT
     q_ini = sim_ini if q_ini is None else checks.real("q_ini", q_ini, low=-lim, high=lim)
@@ -141,7 +148,7 @@ def predict(kind: str, simulation: str = "I", scheme: str = "hermite-simpson",
     tried = []
     for start in starts:
         sol = solve(build(kind, q_ini, q_fin, intervals, start, final_time, mtg_params,
-                          (t_lo, t_hi)), scheme=scheme, **solver_kwargs)
+                          (t_lo, t_hi), reserve_limit), scheme=scheme, **solver_kwargs)
         tried.append((start, sol))
     ok = [s for _, s in tried if s.success] or [s for _, s in tried]
     best = min(ok, key=lambda s: s.cost)

@@ -14,13 +14,18 @@ from .feedforward import ocp_grf, ocp_mtg_table, tracking_ocp
 _OCP_CACHE: dict = {}
 
 
-def pendulum_ocp(kind, task):
+def pendulum_ocp(kind, task, env=None):
+    """The fixed-horizon optimum of ``task``; with ``env``, its reserve's bound
+    (``reserve_limit``) is the OCP's too."""
+    from ..control.pendulum_expert import reserve_bound
     from ..ocp import predict
 
-    key = (kind, round(task["q_ini"], 9), round(task["q_fin"], 9), round(task["horizon"], 9))
+    bound = reserve_bound(env) if env is not None else {}
+    key = (kind, round(task["q_ini"], 9), round(task["q_fin"], 9), round(task["horizon"], 9),
+           bound.get("reserve_limit"))
     if key not in _OCP_CACHE:
         _OCP_CACHE[key] = predict(kind, q_ini=task["q_ini"], q_fin=task["q_fin"],
-                                  final_time=task["horizon"], intervals=100)
+                                  final_time=task["horizon"], intervals=100, **bound)
     return _OCP_CACHE[key]
 
 

@@ -117,6 +117,39 @@ def test_pendulum_training_smoke(tmp_path, algo):
     task = result["tasks"][0]
     assert task["ocp_cost"] == pytest.approx(0.5995, rel=2e-3)  # the fixed-horizon optimum
     assert task["ratio"] == pytest.approx(task["rl_cost"] / task["ocp_cost"])
+    # a smoke test's policy ends far from the goal: flagged beside its ratio
+    assert abs(task["final_angle_error_deg"]) > 1 and task["goal_reached"] is False
+    assert result["goal_reached_fraction"] == 0.0
+
+
+def test_a_missed_goal_is_flagged_beside_the_cost_ratio(capsys):
+    """Within 1 deg and 0.1 rad/s of rest at the goal counts as reached (the bounds
+    included); the console and the Markdown table say so beside the ratio."""
+    from mtg_envs.rl.evaluation import goal_reached
+    from mtg_envs.rl.report import aggregate, print_group, results_markdown
+
+    assert goal_reached(1.0, -0.1) and goal_reached(-0.3, 0.0)
+    assert not goal_reached(1.01, 0.0) and not goal_reached(0.0, 0.11)
+    assert not goal_reached(float("nan"), 0.0)
+
+    def task(q_fin, ratio, err, vel):
+        return {"task": {"q_ini": 0.0, "q_fin": q_fin, "horizon": 1.0}, "rl_cost": ratio,
+                "ocp_cost": 1.0, "ratio": ratio, "final_angle_error_deg": err,
+                "final_velocity": vel, "goal_reached": goal_reached(err, vel)}
+
+    tasks = [task(0.5, 1.01, 0.4, 0.02), task(1.0, 0.81, 23.0, 0.0)]
+    result = {"family": "pendulum", "seed": 0, "timesteps": 10, "train_wall_s": 60.0,
+              "task_set": "evaluation tasks", "tasks": tasks, "mean_cost_ratio": 0.91,
+              "worst_cost_ratio": 1.01, "max_abs_final_angle_error_deg": 23.0,
+              "goal_reached_fraction": 0.5}
+    agg = aggregate([result])
+    print_group("x", [result], agg)
+    out = capsys.readouterr().out
+    assert "= 0.8100; final angle error +23.00 deg, velocity +0.000 rad/s: GOAL MISSED" in out
+    assert "= 1.0100; final angle error +0.40 deg, velocity +0.020 rad/s: goal reached" in out
+    assert "goal reached (within 1 deg and 0.1 rad/s) in 50% of the episodes" in out
+    table = results_markdown({"x": {"aggregate": agg}})
+    assert "| goal reached (1 deg, 0.1 rad/s) |" in table and "| 50% | 1 (0) |" in table
 
 
 def test_resume_continues_a_run_to_its_budget(tmp_path):

@@ -5,7 +5,9 @@ For each run or policy folder: deterministic episodes on the evaluation environm
 
 * pendulum: the episode's task (start, goal, the env's horizon as fixed final time)
   solved by :func:`mtg_envs.ocp.predict`; reported: RL episode cost (Table 1 terms only)
-  over the OCP optimum, final angle and velocity errors (the OCP meets them exactly);
+  over the OCP optimum, final angle and velocity errors (the OCP meets them exactly) and
+  whether the goal was reached (within 1 deg and 0.1 rad/s of rest at it: a ratio below 1
+  with the goal missed is no better than the optimum);
 * gait: the reference cycle tracked by :func:`mtg_envs.ocp.track` (TD, and MTG with
   cost function B): per-coordinate RMSE (deg, thesis eq. 9) and torque RMSE against the
   trial's ID, beside the agent's over full episodes, the fraction of episodes that
@@ -42,7 +44,7 @@ def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED, random_tasks=None):
     """Records, summary and OCP comparison of one run folder (``random_tasks``: see the
     module doc)."""
     from ..rl.envs import make_feedforward, make_single_env
-    from ..rl.evaluation import Policy, run_episodes, summarise
+    from ..rl.evaluation import Policy, goal_reached, run_episodes, summarise
     from ..rl.training import load_run
 
     config, model, normalizer, info = load_run(run_dir)
@@ -72,8 +74,11 @@ def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED, random_tasks=None):
                              "rl_cost": r["cost"], "ocp_cost": sol.cost,
                              "ratio": r["cost"] / sol.cost,
                              "final_angle_error_deg": r["final_angle_error_deg"],
-                             "final_velocity": r["final_velocity"]})
+                             "final_velocity": r["final_velocity"],
+                             "goal_reached": goal_reached(r["final_angle_error_deg"],
+                                                          r["final_velocity"])})
         result["tasks"] = per_task
+        result["goal_reached_fraction"] = float(np.mean([t["goal_reached"] for t in per_task]))
         result["mean_cost_ratio"] = float(np.mean([t["ratio"] for t in per_task]))
         result["worst_cost_ratio"] = float(np.max([t["ratio"] for t in per_task]))
         result["max_abs_final_angle_error_deg"] = float(

@@ -26,6 +26,19 @@ import gymnasium as gym
 import numpy as np
 
 
+#: A pendulum episode reached its goal when it ends within these of rest at ``q_fin``
+#: (deg, rad/s): the OCP meets the goal exactly, an agent through the env's soft goal
+#: term, and one that stops short can cost less than the optimum (issue 18 item 4).
+GOAL_ANGLE_DEG, GOAL_VELOCITY = 1.0, 0.1
+
+
+def goal_reached(final_angle_error_deg: float, final_velocity: float) -> bool:
+    """Whether an episode ended within :data:`GOAL_ANGLE_DEG` and :data:`GOAL_VELOCITY`
+    of rest at its goal."""
+    return bool(abs(final_angle_error_deg) <= GOAL_ANGLE_DEG
+                and abs(final_velocity) <= GOAL_VELOCITY)
+
+
 class Policy:
     """A trained model with its frozen observation normalisation, acting on raw obs."""
 

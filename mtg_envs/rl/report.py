@@ -17,7 +17,7 @@ from collections import defaultdict
 import numpy as np
 
 from ..envs import env_kinds
-from .evaluation import mean_assist
+from .evaluation import GOAL_ANGLE_DEG, GOAL_VELOCITY, mean_assist
 
 #: The issue's gait targets: (model, assist) -> (fraction of episodes at the time limit,
 #: mean joint RMSE in deg or None). MTG: as far as Table 3's capacity allows (no RMSE).
@@ -73,6 +73,7 @@ def aggregate(results):
         out["task_set"] = results[0].get("task_set", "evaluation tasks")
         out["cost_ratio"] = stats([r["mean_cost_ratio"] for r in results])
         out["worst_cost_ratio"] = stats([r.get("worst_cost_ratio") for r in results])
+        out["goal_reached_fraction"] = stats([r.get("goal_reached_fraction") for r in results])
         out["max_abs_final_angle_error_deg"] = stats(
             [r.get("max_abs_final_angle_error_deg") for r in results])
         out["abs_final_angle_error_deg"] = stats(
@@ -117,20 +118,28 @@ def print_group(name, results, agg):
                 print(f"  {label:<14}{st['mean']:>16.4f} +- {st['std']:.4f}")
         for r in results:
             if random:
+                reached = sum(t.get("goal_reached", False) for t in r["tasks"])
                 print(f"    seed {r['seed']}: {agg['task_set']}: cost ratio mean "
                       f"{r['mean_cost_ratio']:.4f}, worst {r['worst_cost_ratio']:.4f}; "
-                      f"|final angle error| max {r['max_abs_final_angle_error_deg']:.2f} deg")
+                      f"|final angle error| max {r['max_abs_final_angle_error_deg']:.2f} deg; "
+                      f"goal reached in {reached} of {len(r['tasks'])}")
                 continue
             for t in r["tasks"]:
+                flag = "goal reached" if t.get("goal_reached") else "GOAL MISSED"
                 print(f"    seed {r['seed']}: {t['rl_cost']:.4f} / {t['ocp_cost']:.4f} "
                       f"= {t['ratio']:.4f}; final angle error {t['final_angle_error_deg']:+.2f}"
-                      f" deg, velocity {t['final_velocity']:+.3f} rad/s")
+                      f" deg, velocity {t['final_velocity']:+.3f} rad/s: {flag}")
         print(f"  worst cost ratio {agg['worst_cost_ratio']['mean']:.4f}; max |final angle "
               f"error| {agg['max_abs_final_angle_error_deg']['mean']:.2f} deg (means over "
               "the seeds)")
         print(f"  mean cost ratio {agg['cost_ratio']['mean']:.4f} +- "
               f"{agg['cost_ratio']['std']:.4f}; mean |final angle error| "
               f"{agg['abs_final_angle_error_deg']['mean']:.2f} deg")
+        if agg["goal_reached_fraction"] is not None:
+            print(f"  goal reached (within {GOAL_ANGLE_DEG:g} deg and {GOAL_VELOCITY:g} rad/s) "
+                  f"in {agg['goal_reached_fraction']['mean']:.0%} of the episodes (mean over "
+                  "the seeds); a ratio below 1 with the goal missed is no better than the "
+                  "optimum")
         if "note" in results[0]:
             print(f"  note: {results[0]['note']}")
     else:
@@ -201,11 +210,13 @@ def results_markdown(summary) -> str:
                      f"{pm(a['worst_cost_ratio'])}")
             pend.append(f"| {name} | {tasks} | {pm(a['abs_final_angle_error_deg'], '{:.2f}')} "
                         f"(max {pm(a['max_abs_final_angle_error_deg'], '{:.2f}')}) "
-                        f"| {pm(a['abs_final_velocity'], '{:.3f}')} | {runs} | {budget} |")
+                        f"| {pm(a['abs_final_velocity'], '{:.3f}')} | "
+                        f"{pm(a.get('goal_reached_fraction'), '{:.0%}')} | {runs} | {budget} |")
         elif a["family"] == "pendulum":
             tasks = "; ".join(f"{k}: {pm(v)}" for k, v in a["per_task_ratio"].items())
             pend.append(f"| {name} | {tasks} | {pm(a['abs_final_angle_error_deg'], '{:.2f}')} "
-                        f"| {pm(a['abs_final_velocity'], '{:.3f}')} | {runs} | {budget} |")
+                        f"| {pm(a['abs_final_velocity'], '{:.3f}')} | "
+                        f"{pm(a.get('goal_reached_fraction'), '{:.0%}')} | {runs} | {budget} |")
         else:
             steps = ", ".join("-" if x is None else f"{x / 1e6:.2g}M"
                               for x in a["steps_to_criterion"])
@@ -222,8 +233,9 @@ def results_markdown(summary) -> str:
     out = []
     if pend:
         out += ["| configuration | RL cost / OCP optimum per task | mean abs final angle error "
-                "[deg] | mean abs final velocity [rad/s] | runs (seeds) | steps, training wall "
-                "per run |", "| --- | --- | --- | --- | --- | --- |", *pend, ""]
+                "[deg] | mean abs final velocity [rad/s] | goal reached (1 deg, 0.1 rad/s) | "
+                "runs (seeds) | steps, training wall per run |",
+                "| --- | --- | --- | --- | --- | --- | --- |", *pend, ""]
     if gait:
         out += ["| configuration | episodes at the time limit | gait cycles | mean joint RMSE "
                 "[deg] | torque RMSE [N m] | OCP of the same model, full cycle [deg / N m] | target "

@@ -45,7 +45,9 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": (1.0083, 0.9761, 1.0501, 1.0078),
                  "pendulum-td-goal-dagger": (1.0061, 1.0089, 0.9895, 0.9927),
                  "pendulum-mtg-goal-dagger": (0.9830, 1.0024, 0.9627, 1.0034),
                  "pendulum-mtg-goal-dagger-bc-ppo": (0.9663, 0.9978, 1.0003, 1.0140),
-                 "pendulum-mtg-goal-dagger-bc-ppo-seed1": (1.0555, 1.0409, 0.9595, 1.0214)}
+                 "pendulum-mtg-goal-dagger-bc-ppo-seed1": (1.0555, 1.0409, 0.9595, 1.0214),
+                 "pendulum-mtg-goal-dagger-r1": (0.9712, 1.0024, 0.9272, 1.0052),
+                 "pendulum-mtg-goal-dagger-r1-seed2": (0.9851, 0.9964, 0.9375, 0.9879)}
 
 
 def test_every_committed_policy_has_a_row():

@@ -321,11 +321,6 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
         from ..mtg import load_table
 
         self._reserve = flag("reserve", reserve)
-        if reserve_limit is not None:
-            reserve_limit = real("reserve_limit", reserve_limit, low=0, low_open=True)
-            if not self._reserve:
-                raise ValueError("reserve_limit bounds the reserve actuator: it needs "
-                                 "reserve=True")
         mtg_kwargs = dict(mtgs=load_table(mtg_params),
                           mtg_options=MTGOptions(passive=passive, damping=damping,
                                                  smooth_fv=smooth_fv),
@@ -340,7 +335,11 @@ class PendulumMTGEnv(_PendulumEnv, utils.EzPickle):
         if self._reserve_id < 0:
             raise ValueError(f"{xml_file}: no actuator 'hinge_reserve'")
         if reserve_limit is not None:
-            self.model.actuator_ctrlrange[self._reserve_id] = (-reserve_limit, reserve_limit)
+            limit = real("reserve_limit", reserve_limit, low=0, low_open=True)
+            if not self._reserve:
+                raise ValueError("reserve_limit bounds the reserve actuator: it needs "
+                                 "reserve=True")
+            self.model.actuator_ctrlrange[self._reserve_id] = (-limit, limit)
             self.model.actuator_ctrllimited[self._reserve_id] = 1
         self._substeps = []
         self._set_action_space()

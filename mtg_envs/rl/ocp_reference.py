@@ -14,13 +14,13 @@ from .feedforward import ocp_grf, ocp_mtg_table, tracking_ocp
 _OCP_CACHE: dict = {}
 
 
-def pendulum_ocp(kind, task, env=None):
-    """The fixed-horizon optimum of ``task``; with ``env``, its reserve's bound
-    (``reserve_limit``) is the OCP's too."""
+def pendulum_ocp(kind, task, env):
+    """The fixed-horizon optimum of ``task`` on ``env``'s problem (its reserve's bound,
+    ``reserve_limit``, is the OCP's)."""
     from ..control.pendulum_expert import reserve_bound
     from ..ocp import predict
 
-    bound = reserve_bound(env) if env is not None else {}
+    bound = reserve_bound(env)
     key = (kind, round(task["q_ini"], 9), round(task["q_fin"], 9), round(task["horizon"], 9),
            bound.get("reserve_limit"))
     if key not in _OCP_CACHE:

@@ -73,7 +73,7 @@ def aggregate(results):
         out["task_set"] = results[0].get("task_set", "evaluation tasks")
         out["cost_ratio"] = stats([r["mean_cost_ratio"] for r in results])
         out["worst_cost_ratio"] = stats([r.get("worst_cost_ratio") for r in results])
-        out["goal_reached_fraction"] = stats([r.get("goal_reached_fraction") for r in results])
+        out["goal_reached_fraction"] = stats([r["goal_reached_fraction"] for r in results])
         out["max_abs_final_angle_error_deg"] = stats(
             [r.get("max_abs_final_angle_error_deg") for r in results])
         out["abs_final_angle_error_deg"] = stats(
@@ -118,14 +118,14 @@ def print_group(name, results, agg):
                 print(f"  {label:<14}{st['mean']:>16.4f} +- {st['std']:.4f}")
         for r in results:
             if random:
-                reached = sum(t.get("goal_reached", False) for t in r["tasks"])
+                reached = sum(t["goal_reached"] for t in r["tasks"])
                 print(f"    seed {r['seed']}: {agg['task_set']}: cost ratio mean "
                       f"{r['mean_cost_ratio']:.4f}, worst {r['worst_cost_ratio']:.4f}; "
                       f"|final angle error| max {r['max_abs_final_angle_error_deg']:.2f} deg; "
                       f"goal reached in {reached} of {len(r['tasks'])}")
                 continue
             for t in r["tasks"]:
-                flag = "goal reached" if t.get("goal_reached") else "GOAL MISSED"
+                flag = "goal reached" if t["goal_reached"] else "GOAL MISSED"
                 print(f"    seed {r['seed']}: {t['rl_cost']:.4f} / {t['ocp_cost']:.4f} "
                       f"= {t['ratio']:.4f}; final angle error {t['final_angle_error_deg']:+.2f}"
                       f" deg, velocity {t['final_velocity']:+.3f} rad/s: {flag}")
@@ -135,11 +135,9 @@ def print_group(name, results, agg):
         print(f"  mean cost ratio {agg['cost_ratio']['mean']:.4f} +- "
               f"{agg['cost_ratio']['std']:.4f}; mean |final angle error| "
               f"{agg['abs_final_angle_error_deg']['mean']:.2f} deg")
-        if agg["goal_reached_fraction"] is not None:
-            print(f"  goal reached (within {GOAL_ANGLE_DEG:g} deg and {GOAL_VELOCITY:g} rad/s) "
-                  f"in {agg['goal_reached_fraction']['mean']:.0%} of the episodes (mean over "
-                  "the seeds); a ratio below 1 with the goal missed is no better than the "
-                  "optimum")
+        print(f"  goal reached (within {GOAL_ANGLE_DEG:g} deg and {GOAL_VELOCITY:g} rad/s) "
+              f"in {agg['goal_reached_fraction']['mean']:.0%} of the episodes (mean over "
+              "the seeds); a ratio below 1 with the goal missed is no better than the optimum")
         if "note" in results[0]:
             print(f"  note: {results[0]['note']}")
     else:
@@ -211,12 +209,12 @@ def results_markdown(summary) -> str:
             pend.append(f"| {name} | {tasks} | {pm(a['abs_final_angle_error_deg'], '{:.2f}')} "
                         f"(max {pm(a['max_abs_final_angle_error_deg'], '{:.2f}')}) "
                         f"| {pm(a['abs_final_velocity'], '{:.3f}')} | "
-                        f"{pm(a.get('goal_reached_fraction'), '{:.0%}')} | {runs} | {budget} |")
+                        f"{pm(a['goal_reached_fraction'], '{:.0%}')} | {runs} | {budget} |")
         elif a["family"] == "pendulum":
             tasks = "; ".join(f"{k}: {pm(v)}" for k, v in a["per_task_ratio"].items())
             pend.append(f"| {name} | {tasks} | {pm(a['abs_final_angle_error_deg'], '{:.2f}')} "
                         f"| {pm(a['abs_final_velocity'], '{:.3f}')} | "
-                        f"{pm(a.get('goal_reached_fraction'), '{:.0%}')} | {runs} | {budget} |")
+                        f"{pm(a['goal_reached_fraction'], '{:.0%}')} | {runs} | {budget} |")
         else:
             steps = ", ".join("-" if x is None else f"{x / 1e6:.2g}M"
                               for x in a["steps_to_criterion"])

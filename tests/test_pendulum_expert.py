@@ -189,3 +189,33 @@ def test_random_task_evaluation_refuses_a_policy_without_a_task_range(capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(e.startswith("mtg-envs: ") for e in err)
     assert "--random-tasks must be positive" in err[0]
+
+
+def test_tapered_labels_weigh_by_the_steps_left_in_their_own_observation():
+    """``taper_steps``: every label's weight, behaviour cloning's and DAgger's, is
+    min(1, k / K) with k the env steps left that its own observation says (time_left / dt):
+    the steps left are counted with the label, not beside it."""
+    from test_rl import tiny
+
+    from mtg_envs.rl.algorithms import algorithm_class, policy_kwargs
+    from mtg_envs.rl.config import load_config
+    from mtg_envs.rl.envs import make_vec_env, normalize
+    from mtg_envs.rl.imitation import pretrain
+
+    cfg = load_config("pendulum-mtg-I-dagger-r1-taper")
+    assert cfg.imitation["taper_steps"] == 10
+    cfg = tiny(cfg, env_kwargs={**cfg.env_kwargs, "horizon": 0.2},
+               imitation={**cfg.imitation, "iterations": 1, "policy_iterations": 1,
+                          "steps": 30, "epochs": 5, "bc_replay": 1})
+    venv = normalize(make_vec_env(cfg, 0), cfg)
+    model = algorithm_class(cfg.algo)(cfg.policy, venv, seed=0, device="cpu",
+                                      policy_kwargs=policy_kwargs(cfg.policy_kwargs))
+    labels = []
+    stats = pretrain(model, venv, cfg, 0, log=lambda s: None, labels=labels)
+    X, Y, w = labels[0]
+    assert len(X) == 20 + 2 * 30 and stats["steps"] == 60
+    time_left = venv.unnormalize_obs(X)[:, 3]
+    k = np.round(time_left / 0.01)
+    assert set(k) == set(range(1, 21))  # every step of the 0.2 s episodes labelled
+    np.testing.assert_allclose(w, np.minimum(1, k / 10), atol=1e-6)
+    venv.close()

@@ -350,6 +350,11 @@ def test_imitation_tables_are_checked():
         with pytest.raises(ConfigError, match="relative_cost_floor must be a positive number"):
             parse_config({**base, "imitation": {"expert": "ocp",
                                                 "relative_cost_floor": bad}}, "x")
+    for bad in (-1, 2.5, True):
+        with pytest.raises(ConfigError, match="taper_steps must be a non-negative integer"):
+            parse_config({**base, "imitation": {"expert": "ocp", "taper_steps": bad}}, "x")
+    with pytest.raises(ConfigError, match='taper_steps needs expert = "ocp"'):
+        parse_config({**base, "imitation": {"taper_steps": 10}}, "x")
 
 
 def test_ocp_weights_must_fit_the_envs_tracking_ocp():
@@ -428,6 +433,23 @@ def test_label_weights_pull_the_fit_to_the_heavier_labels():
     assert fitted(None) == pytest.approx(0.5, abs=0.05)
     assert fitted(w) == pytest.approx(0.26, abs=0.05)
     env.close()
+
+
+def test_per_label_weights_taper_the_last_steps_and_divide_by_the_optimum():
+    """``taper_steps = K``: a label k steps before the end weighs min(1, k / K), the others 1;
+    with ``relative_cost`` too, times 1 / max(J*, floor) normalised to mean 1."""
+    from mtg_envs.rl.imitation import DEFAULTS, per_label_weights
+
+    left = np.array([1, 5, 10, 11, 100])
+    J = np.array([0.5, 0.5, 0.001, 1.0, 0.5])
+    assert per_label_weights(DEFAULTS, J, left) is None
+    taper = per_label_weights({**DEFAULTS, "taper_steps": 10}, J, left)
+    np.testing.assert_allclose(taper, [0.1, 0.5, 1.0, 1.0, 1.0])
+    relative = per_label_weights({**DEFAULTS, "relative_cost": True}, J, left)
+    inverse = 1 / np.array([0.5, 0.5, 0.01, 1.0, 0.5])  # J* floored at 0.01
+    np.testing.assert_allclose(relative, inverse / inverse.mean())
+    both = per_label_weights({**DEFAULTS, "relative_cost": True, "taper_steps": 10}, J, left)
+    np.testing.assert_allclose(both, relative * taper)
 
 
 def test_bc_replay_pulls_the_actor_to_the_labels_after_each_rollout_not_while_frozen():

@@ -27,7 +27,14 @@ whose normalised unit is 10 N m and costs 100 times an MTG activation's; with
 fixed-horizon optimum ``J*``, floored at ``relative_cost_floor``, the weights normalised
 to mean 1: the fit's loss then weighs an action error as the evaluation's cost ratio
 does, where a task whose optimum is small, e.g. a small move near the bottom, turns the
-same absolute excess into a larger ratio). Labels are mapped into the agent's action units through the
+same absolute excess into a larger ratio); with ``taper_steps = K`` (``ocp`` only), the
+squared error of a label ``k`` env steps before the episode's end weighted ``min(1, k / K)``:
+the fixed-horizon OCP's end constraint makes its feedback gains grow without bound as its
+time runs out (a velocity error cancelled in the steps left), so that near the end states
+a few thousandths apart in the normalised observation get actions 0.2-0.5 apart (simulation
+IV, DAgger's last 5 steps), which a smooth policy cannot follow: their errors were 94 % of
+the fit's squared error on 10 % of the labels (the last 10 steps), and the fit on the rest
+was 28 times worse with them than without (docs: rl). Labels are mapped into the agent's action units through the
 env's wrappers (``RescaleAction``, :class:`~mtg_envs.rl.envs.ReciprocalActivation`).
 The observation statistics are frozen at the imitation's (the policy was fitted on them),
 the policy's exploration noise is set to ``log_std`` before fine-tuning, and for
@@ -50,7 +57,7 @@ nominal's excitations in ``[m, 1 - m]``, :meth:`~mtg_envs.control.CycleLQR.from_
 envs, 3 for torque-driven ones, :func:`~mtg_envs.rl.feedforward.tracking_ocp`),
 ``bc_replay`` (minibatches per rollout, 0: none), ``bc_replay_decay`` (1.0),
 ``action_weights`` ([]: all 1), ``relative_cost`` (false), ``relative_cost_floor`` (0.01, the
-cost's units).
+cost's units), ``taper_steps`` (env steps, 0: none).
 The imitation's env steps count as training steps (the learning curve's x axis starts
 after them), and its wall time, every expert solve included, as the run's; the
 demonstrations' OCP solves are no env steps and are reported apart (``stats``).
@@ -67,7 +74,7 @@ DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "policy_itera
             "beta": 0.5, "noise": 0.0, "epochs": 20, "batch_size": 256, "learning_rate": 1e-3,
             "log_std": -2.0, "critic_warmup": 0, "excitation_margin": 0.0,
             "bc_replay": 0, "bc_replay_decay": 1.0, "action_weights": [], "ocp_weights": [],
-            "relative_cost": False, "relative_cost_floor": 0.01}
+            "relative_cost": False, "relative_cost_floor": 0.01, "taper_steps": 0}
 #: Experts by name, and the env family each serves.
 EXPERTS = {"tvlqr": "gait", "ocp": "pendulum"}
 
@@ -86,10 +93,10 @@ def check(table: dict, where: str) -> None:
         raise ValueError(f"{where}: [imitation] trajectories (behaviour cloning on OCP "
                          "solutions) needs expert = \"ocp\"")
     for key in ("trajectories", "iterations", "policy_iterations", "steps", "epochs",
-                "batch_size", "critic_warmup", "bc_replay"):
+                "batch_size", "critic_warmup", "bc_replay", "taper_steps"):
         v = table.get(key, DEFAULTS[key])
         low = 0 if key in ("critic_warmup", "trajectories", "policy_iterations",
-                           "bc_replay") else 1
+                           "bc_replay", "taper_steps") else 1
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise ValueError(f"{where}: [imitation] {key} must be a "
                              f"{'non-negative' if low == 0 else 'positive'} integer, got {v!r}")
@@ -116,6 +123,9 @@ def check(table: dict, where: str) -> None:
     if table.get("relative_cost") and expert != "ocp":
         raise ValueError(f"{where}: [imitation] relative_cost needs expert = \"ocp\" (the "
                          "task's optimum divides each label's error)")
+    if table.get("taper_steps") and expert != "ocp":
+        raise ValueError(f"{where}: [imitation] taper_steps needs expert = \"ocp\" (the "
+                         "fixed-horizon OCP's steps left weigh its labels)")
     floor = table.get("relative_cost_floor", DEFAULTS["relative_cost_floor"])
     if isinstance(floor, bool) or not (isinstance(floor, (int, float)) and np.isfinite(floor)
                                        and floor > 0):
@@ -199,9 +209,9 @@ def _make_expert(name, env, label, log, excitation_margin=0.0, ocp_weights=()):
 
 
 def _demonstrations(expert, env, n, seed, to_agent, label, log):
-    """Observations, agent actions and the task's optimum (one per row) of ``n`` OCP
-    solutions from the env's reset states."""
-    obs, act, cost = [], [], []
+    """Observations, agent actions, the task's optimum and the env steps left (one per
+    row) of ``n`` OCP solutions from the env's reset states."""
+    obs, act, cost, left = [], [], [], []
     t0 = time.perf_counter()
     for k in range(n):
         env.reset(seed=seed + k)
@@ -210,10 +220,12 @@ def _demonstrations(expert, env, n, seed, to_agent, label, log):
         obs.append(o)
         act.append(np.array([to_agent(u) for u in a]))
         cost.append(np.full(len(o), expert.last_cost))
+        left.append(len(o) - np.arange(len(o)))
         if (k + 1) % max(1, n // 5) == 0:
             log(f"{label} behaviour cloning: {k + 1}/{n} OCP solutions "
                 f"({time.perf_counter() - t0:.0f} s)")
-    return np.concatenate(obs), np.concatenate(act), np.concatenate(cost)
+    return (np.concatenate(obs), np.concatenate(act), np.concatenate(cost),
+            np.concatenate(left))
 
 
 def pretrain(model, venv, config, seed: int, log=print, labels: list | None = None) -> dict:
@@ -232,6 +244,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     label = f"[{config.name} seed {seed}]"
     t0 = time.perf_counter()
     env = make_single_env(config)
+    base = env.unwrapped
     to_agent = agent_action_map(env)
     weights = action_weights(opts, env.action_space.shape[0], config.name)  # before the expert
     _check_ocp_weights(opts["ocp_weights"], env, config.name)
@@ -242,7 +255,8 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     policy = model.policy
     optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     low, high = env.action_space.low, env.action_space.high
-    obs_all, act_all, cost_all = [], [], []  # cost: each label's task optimum J*
+    # per label: observation, agent action, its task's optimum J*, env steps left
+    obs_all, act_all, cost_all, left_all = [], [], [], []
     steps, episodes, episode_seed = 0, 0, seed
     stats = {"iterations": []}
 
@@ -253,26 +267,23 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
             venv.obs_rms.update(X_new)
         Xn = venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X
         loss = _fit(policy, optim, Xn, Y, opts["epochs"], opts["batch_size"], rng, weights,
-                    task_weights(np.concatenate(cost_all)))
+                    label_weights())
         spread = float(np.mean(Y.var(axis=0)))  # the MSE of predicting the mean label
         log(f"{label} imitation {what}: {len(X)} labelled states, action MSE {loss:.4g} "
             f"(labels' variance {spread:.4g})")
         return len(X), loss, spread
 
-    def task_weights(cost):
-        """Each label's weight (mean 1) with ``relative_cost``, else None."""
-        if not opts["relative_cost"]:
-            return None
-        w = 1.0 / np.maximum(cost, opts["relative_cost_floor"])
-        return w / w.mean()
+    def label_weights():
+        return per_label_weights(opts, np.concatenate(cost_all), np.concatenate(left_all))
 
     first = 0
     if opts["trajectories"]:
-        X, Y, J = _demonstrations(expert, env, opts["trajectories"], 10_000_000 + seed,
-                                  to_agent, label, log)
+        X, Y, J, K = _demonstrations(expert, env, opts["trajectories"], 10_000_000 + seed,
+                                     to_agent, label, log)
         obs_all.append(X)
         act_all.append(Y)
         cost_all.append(J)
+        left_all.append(K)
         n, loss, spread = fit(X, f"behaviour cloning on {opts['trajectories']} OCP solutions")
         stats["behaviour_cloning"] = {"solutions": opts["trajectories"], "samples": n,
                                       "loss": loss, "label_variance": spread,
@@ -284,7 +295,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
         obs, _ = env.reset(seed=episode_seed)
         _reset(expert)
         episode_seed += 1
-        X_it, Y_it, J_it = [], [], []
+        X_it, Y_it, J_it, K_it = [], [], [], []
         task_cost = None  # the episode's first answer is from its reset state
         for _ in range(opts["steps"]):
             u_exp = to_agent(expert())
@@ -301,6 +312,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
             X_it.append(obs)
             Y_it.append(u_exp)
             J_it.append(task_cost)
+            K_it.append(round(base.time_left / base.dt) if opts["taper_steps"] else 0)
             obs, _, terminated, truncated, _ = env.step(action)
             steps += 1
             if terminated or truncated:
@@ -312,6 +324,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
         obs_all.append(np.array(X_it))
         act_all.append(np.array(Y_it))
         cost_all.append(np.array(J_it, float))
+        left_all.append(np.array(K_it, float))
         n, loss, spread = fit(obs_all[-1], f"{it + 1}/{total} (beta {beta:.3g})")
         stats["iterations"].append({"beta": beta, "samples": n, "loss": loss,
                                     "label_variance": spread, "episodes_ended": episodes})
@@ -324,7 +337,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
         X = np.concatenate(obs_all)
         labels.append((venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X,
                        np.clip(np.concatenate(act_all).astype(np.float32), low, high),
-                       task_weights(np.concatenate(cost_all))))
+                       label_weights()))
     if opts["relative_cost"] and cost_all:
         J = np.concatenate(cost_all)
         stats["task_optimum"] = {"min": float(J.min()), "median": float(np.median(J)),
@@ -333,6 +346,20 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     stats.update({"steps": steps, "wall_s": time.perf_counter() - t0,
                   "expert": {k: float(v) for k, v in expert.stats.items()}})
     return stats
+
+
+def per_label_weights(opts: dict, task_optimum, steps_left):
+    """Each label's weight from its task's optimum ``J*`` and the env steps left at it:
+    ``relative_cost``'s ``1 / max(J*, floor)`` (normalised to mean 1) times
+    ``taper_steps``' ``min(1, steps_left / taper_steps)``; None with neither."""
+    w = None
+    if opts["relative_cost"]:
+        w = 1.0 / np.maximum(np.asarray(task_optimum, float), opts["relative_cost_floor"])
+        w = w / w.mean()
+    if opts["taper_steps"]:
+        taper = np.minimum(1.0, np.asarray(steps_left, float) / opts["taper_steps"])
+        w = taper if w is None else w * taper
+    return w
 
 
 def _check_ocp_weights(weights, env, name: str) -> None:

@@ -30,12 +30,14 @@ does, where a task whose optimum is small, e.g. a small move near the bottom, tu
 same absolute excess into a larger ratio); with ``taper_steps = K`` (``ocp`` only), the
 squared error of a label ``k`` env steps before the episode's end weighted ``min(1, k / K)``:
 the fixed-horizon OCP's end constraint makes its feedback gains grow without bound as its
-time runs out (a velocity error cancelled in the steps left), so that near the end states
-a few thousandths apart in the normalised observation get actions 0.2-0.5 apart (simulation
-IV, DAgger's last 5 steps), which a smooth policy cannot follow: their errors were 94 % of
-the fit's squared error on 10 % of the labels (the last 10 steps), and the fit on the rest
-was 28 times worse with them than without (docs: rl). Labels are mapped into the agent's action units through the
-env's wrappers (``RescaleAction``, :class:`~mtg_envs.rl.envs.ReciprocalActivation`).
+time runs out (a velocity error cancelled in the steps left): near the end, neighbouring
+states (0.003-0.004 apart in the normalised observation) get actions 0.25-0.48 apart (rms,
+2-5 steps left; 0.004 with 50 left), which a smooth policy cannot follow. In
+pendulum-mtg-IV-dagger-r1, seed 1, the last 10 steps' labels (10 %) made 95 % of the fit's
+squared error, and a refit without them fitted the others 14 times closer
+(``baselines/imitation_label_check.py``; docs: rl). Labels are mapped into the agent's
+action units through the env's wrappers (``RescaleAction``,
+:class:`~mtg_envs.rl.envs.ReciprocalActivation`).
 The observation statistics are frozen at the imitation's (the policy was fitted on them),
 the policy's exploration noise is set to ``log_std`` before fine-tuning, and for
 the first ``critic_warmup`` env steps of it only the value function learns (the actor's

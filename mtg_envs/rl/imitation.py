@@ -257,7 +257,8 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     policy = model.policy
     optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     low, high = env.action_space.low, env.action_space.high
-    # per label: observation, agent action, its task's optimum J*, env steps left
+    # per label: observation, agent action, its task's optimum J*, env steps left (counted
+    # where taper_steps needs them, else 0)
     obs_all, act_all, cost_all, left_all = [], [], [], []
     steps, episodes, episode_seed = 0, 0, seed
     stats = {"iterations": []}

@@ -20,18 +20,15 @@ import numpy as np
 
 import mtg_envs  # noqa: F401  (registers the envs)
 from mtg_envs.rl import imitation
-from mtg_envs.rl.algorithms import algo_kwargs, algorithm_class, policy_kwargs
 from mtg_envs.rl.config import load_config
 from mtg_envs.rl.envs import make_single_env, make_vec_env, normalize
+from mtg_envs.rl.training import new_model
 
 
 def fresh(config, seed):
     """A model and its normalising vec env, as ``mtg-envs train`` makes them."""
     venv = normalize(make_vec_env(config, seed), config)
-    model = algorithm_class(config.algo)(config.policy, venv, seed=seed, device="cpu",
-                                         policy_kwargs=policy_kwargs(config.policy_kwargs),
-                                         **algo_kwargs(config.algo_kwargs))
-    return model, venv
+    return new_model(config, venv, seed), venv
 
 
 def squared_errors(policy, X, Y):

@@ -197,10 +197,10 @@ def test_tapered_labels_weigh_by_the_steps_left_in_their_own_observation():
     the steps left are counted with the label, not beside it."""
     from test_rl import tiny
 
-    from mtg_envs.rl.algorithms import algorithm_class, policy_kwargs
     from mtg_envs.rl.config import load_config
     from mtg_envs.rl.envs import make_vec_env, normalize
     from mtg_envs.rl.imitation import pretrain
+    from mtg_envs.rl.training import new_model
 
     cfg = load_config("pendulum-mtg-I-dagger-r1-taper")
     assert cfg.imitation["taper_steps"] == 10
@@ -208,8 +208,7 @@ def test_tapered_labels_weigh_by_the_steps_left_in_their_own_observation():
                imitation={**cfg.imitation, "iterations": 1, "policy_iterations": 1,
                           "steps": 30, "epochs": 5, "bc_replay": 1})
     venv = normalize(make_vec_env(cfg, 0), cfg)
-    model = algorithm_class(cfg.algo)(cfg.policy, venv, seed=0, device="cpu",
-                                      policy_kwargs=policy_kwargs(cfg.policy_kwargs))
+    model = new_model(cfg, venv, 0)
     labels = []
     stats = pretrain(model, venv, cfg, 0, log=lambda s: None, labels=labels)
     X, Y, w = labels[0]

@@ -172,7 +172,7 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
     """Train (or resume) one run; returns its folder. See the module docstring."""
     import torch
 
-    from .algorithms import algo_kwargs, algorithm_class, policy_kwargs
+    from .algorithms import algorithm_class
     from .envs import make_feedforward, make_vec_env, normalize
 
     if isinstance(config, str):
@@ -221,9 +221,7 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
         print(f"[{config.name} seed {seed}] resuming at {start_steps} steps", flush=True)
     else:
         venv = normalize(venv, config)
-        model = algo(config.policy, venv, seed=seed, device="cpu", verbose=0,
-                     policy_kwargs=policy_kwargs(config.policy_kwargs),
-                     **algo_kwargs(config.algo_kwargs))
+        model = new_model(config, venv, seed)
     from stable_baselines3.common.logger import (CSVOutputFormat, Logger,
                                                  TensorBoardOutputFormat)
 
@@ -293,6 +291,15 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
     print(f"[{config.name} seed {seed}] done: {model.num_timesteps} steps in "
           f"{info['wall_s'] / 60:.1f} min -> {run_dir}", flush=True)
     return run_dir
+
+
+def new_model(config: TrainConfig, venv, seed: int):
+    """A fresh model of ``config``'s algorithm, policy and settings on ``venv`` (CPU)."""
+    from .algorithms import algo_kwargs, algorithm_class, policy_kwargs
+
+    return algorithm_class(config.algo)(config.policy, venv, seed=seed, device="cpu", verbose=0,
+                                        policy_kwargs=policy_kwargs(config.policy_kwargs),
+                                        **algo_kwargs(config.algo_kwargs))
 
 
 def load_run(run_dir: str, checkpoint: int | None = None):

@@ -37,17 +37,20 @@ ROWS = {"gait-td-dagger-ppo": (2.87, 1.0), "gait-td-warm-ppo": (1.96, 1.0),
 
 
 #: pendulum policy -> its RL cost / fixed-horizon OCP optimum on the thesis' I-IV (seed
-#: 20000 on, as `mtg-envs evaluate` plays them)
-PENDULUM_ROWS = {"pendulum-td-goal-ppo": (1.0083, 0.9761, 1.0501, 1.0078),
-                 "pendulum-mtg-goal-ppo": (1.1744, 1.1704, 2.4116, 1.4083),
-                 "pendulum-td-goal-ppo-seed1": (1.0303, 0.9861, 1.0249, 1.0007),
-                 "pendulum-mtg-goal-ppo-seed2": (1.1109, 1.1717, 2.1793, 1.4823),
-                 "pendulum-td-goal-dagger": (1.0061, 1.0089, 0.9895, 0.9927),
-                 "pendulum-mtg-goal-dagger": (0.9830, 1.0024, 0.9627, 1.0034),
-                 "pendulum-mtg-goal-dagger-bc-ppo": (0.9663, 0.9978, 1.0003, 1.0140),
-                 "pendulum-mtg-goal-dagger-bc-ppo-seed1": (1.0555, 1.0409, 0.9595, 1.0214),
-                 "pendulum-mtg-goal-dagger-r1": (0.9712, 1.0024, 0.9272, 1.0052),
-                 "pendulum-mtg-goal-dagger-r1-seed2": (0.9851, 0.9964, 0.9375, 0.9879)}
+#: 20000 on, as `mtg-envs evaluate` plays them) and, per task, whether it reached the goal
+#: (1: within 1 deg and 0.1 rad/s of rest at it; docs/rl.md marks the others with * in the
+#: rows of the bounded reserve, the older rows give the largest final angle error instead)
+PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "0001"),
+                 "pendulum-mtg-goal-ppo": ((1.1744, 1.1704, 2.4116, 1.4083), "0000"),
+                 "pendulum-td-goal-ppo-seed1": ((1.0303, 0.9861, 1.0249, 1.0007), "1001"),
+                 "pendulum-mtg-goal-ppo-seed2": ((1.1109, 1.1717, 2.1793, 1.4823), "1000"),
+                 "pendulum-td-goal-dagger": ((1.0061, 1.0089, 0.9895, 0.9927), "1111"),
+                 "pendulum-mtg-goal-dagger": ((0.9830, 1.0024, 0.9627, 1.0034), "0001"),
+                 "pendulum-mtg-goal-dagger-bc-ppo": ((0.9663, 0.9978, 1.0003, 1.0140), "0001"),
+                 "pendulum-mtg-goal-dagger-bc-ppo-seed1": ((1.0555, 1.0409, 0.9595, 1.0214),
+                                                           "1101"),
+                 "pendulum-mtg-goal-dagger-r1": ((0.9712, 1.0024, 0.9272, 1.0052), "0000"),
+                 "pendulum-mtg-goal-dagger-r1-seed2": ((0.9851, 0.9964, 0.9375, 0.9879), "0001")}
 
 
 def test_every_committed_policy_has_a_row():
@@ -58,12 +61,13 @@ def test_every_committed_policy_has_a_row():
 
 @pytest.mark.parametrize("name", sorted(PENDULUM_ROWS))
 def test_committed_pendulum_policy_reproduces_its_row(name):
-    """Deterministic policy, deterministic env: the same costs, and the same optima."""
+    """Deterministic policy, deterministic env: the same costs, optima and goal flags."""
     from mtg_envs.jobs.evaluate import evaluate_run
 
     result, _, _ = evaluate_run(os.path.join(POLICIES, name))
-    ratios = [t["ratio"] for t in result["tasks"]]
-    assert ratios == pytest.approx(PENDULUM_ROWS[name], abs=2e-4)
+    ratios, reached = PENDULUM_ROWS[name]
+    assert [t["ratio"] for t in result["tasks"]] == pytest.approx(ratios, abs=2e-4)
+    assert "".join("1" if t["goal_reached"] else "0" for t in result["tasks"]) == reached
 
 
 @pytest.mark.parametrize("name", sorted(ROWS))

@@ -150,6 +150,16 @@ def test_a_missed_goal_is_flagged_beside_the_cost_ratio(capsys):
     assert "goal reached (within 1 deg and 0.1 rad/s) in 50% of the episodes" in out
     table = results_markdown({"x": {"aggregate": agg}})
     assert "| goal reached (1 deg, 0.1 rad/s) |" in table and "| 50% | 1 (0) |" in table
+    # random tasks: one line per seed, with the tasks both within 2 % and at the goal and
+    # the worst task (here the cheaper ratio's goal was missed: it does not count)
+    tasks = [task(0.5, 1.01, 0.4, 0.02), task(0.1, 0.99, 0.2, 0.3), task(-0.2, 1.30, 0.1, 0.0)]
+    random = {**result, "task_set": "3 random tasks", "tasks": tasks, "mean_cost_ratio": 1.1,
+              "worst_cost_ratio": 1.3, "goal_reached_fraction": 2 / 3}
+    print_group("x", [random], aggregate([random]))
+    out = capsys.readouterr().out
+    assert ("goal reached in 2 of 3, within 2 % of the optimum with the goal reached in 1; "
+            "worst task +0.0 -> "
+            "-11.5 deg (optimum 1): goal reached") in out
 
 
 def test_resume_continues_a_run_to_its_budget(tmp_path):

@@ -118,11 +118,19 @@ def print_group(name, results, agg):
                 print(f"  {label:<14}{st['mean']:>16.4f} +- {st['std']:.4f}")
         for r in results:
             if random:
-                reached = sum(t["goal_reached"] for t in r["tasks"])
+                tasks = r["tasks"]
+                reached = sum(t["goal_reached"] for t in tasks)
+                both = sum(t["goal_reached"] and t["ratio"] <= 1.02 for t in tasks)
+                w = max(tasks, key=lambda t: t["ratio"])
+                worst = (f"{np.degrees(w['task']['q_ini']):+.1f} -> "
+                         f"{np.degrees(w['task']['q_fin']):+.1f} deg (optimum "
+                         f"{w['ocp_cost']:.4g}): "
+                         f"{'goal reached' if w['goal_reached'] else 'GOAL MISSED'}")
                 print(f"    seed {r['seed']}: {agg['task_set']}: cost ratio mean "
                       f"{r['mean_cost_ratio']:.4f}, worst {r['worst_cost_ratio']:.4f}; "
                       f"|final angle error| max {r['max_abs_final_angle_error_deg']:.2f} deg; "
-                      f"goal reached in {reached} of {len(r['tasks'])}")
+                      f"goal reached in {reached} of {len(tasks)}, within 2 % of the "
+                      f"optimum with the goal reached in {both}; worst task {worst}")
                 continue
             for t in r["tasks"]:
                 flag = "goal reached" if t["goal_reached"] else "GOAL MISSED"

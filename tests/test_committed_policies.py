@@ -52,7 +52,10 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                  "pendulum-mtg-goal-dagger-r1": ((0.9712, 1.0024, 0.9272, 1.0052), "0000"),
                  "pendulum-mtg-goal-dagger-r1-seed2": ((0.9851, 0.9964, 0.9375, 0.9879), "0001"),
                  "pendulum-td-goal-dagger-200ep": ((1.0007, 0.9945, 1.0005, 1.0009), "1111"),
-                 "pendulum-td-goal-dagger-200ep-seed1": ((1.0006, 0.9993, 0.9941, 0.9917), "1111")}
+                 "pendulum-td-goal-dagger-200ep-seed1": ((1.0006, 0.9993, 0.9941, 0.9917), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep": ((0.9951, 1.0187, 0.9970, 1.0070), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-seed2": ((1.0111, 1.0294, 0.9875, 1.0026),
+                                                             "1111")}
 
 
 def test_every_committed_policy_has_a_row():

@@ -4,7 +4,7 @@ Plays a run or committed policy folder as ``mtg-envs evaluate`` does (determinis
 seeds 20000 on) in its own env at the default 2 ms physics step and at the steps given, the
 ``frame_skip`` scaled so that the env step (8 ms), the observations and the policy's clock
 stay the same (the MJCF copied with another ``<option timestep>``:
-:func:`mtg_envs.analysis.convergence.mjcf_with_timestep`). Prints per step the share of
+:func:`mtg_envs.analysis.convergence.config_with_timestep`). Prints per step the share of
 full episodes and the mean joint RMSE.
 
 Usage: ``MTG_ENVS_DATA=... python baselines/policy_timestep_check.py FOLDER [FOLDER ...]
@@ -12,27 +12,14 @@ Usage: ``MTG_ENVS_DATA=... python baselines/policy_timestep_check.py FOLDER [FOL
 """
 
 import argparse
-import dataclasses
 import tempfile
 
 import mtg_envs  # noqa: F401  (registers the envs)
-from mtg_envs.analysis.convergence import mjcf_with_timestep
+from mtg_envs.analysis.convergence import config_with_timestep
 from mtg_envs.jobs.evaluate import REPORT_SEED
 from mtg_envs.rl.envs import make_single_env
 from mtg_envs.rl.evaluation import Policy, run_episodes, summarise
 from mtg_envs.rl.training import load_run
-
-
-def finer(config, env, timestep, folder):
-    """``config`` with its env's MJCF copied at ``timestep`` (s) and the ``frame_skip``
-    that keeps ``env``'s step."""
-    base = env.unwrapped
-    skip = base.frame_skip * base.model.opt.timestep / timestep
-    if abs(skip - round(skip)) > 1e-9:
-        raise SystemExit(f"{timestep} s does not divide the env step {base.dt} s")
-    kwargs = {**config.env_kwargs, "xml_file": mjcf_with_timestep(base.fullpath, timestep, folder),
-              "frame_skip": int(round(skip))}
-    return dataclasses.replace(config, env_kwargs=kwargs)
 
 
 def play(env, model, normalizer, episodes):
@@ -54,7 +41,7 @@ def main(argv=None):
         for timestep in [None, *args.timesteps]:
             with tempfile.TemporaryDirectory() as tmp:
                 env = default if timestep is None else make_single_env(
-                    finer(config, default, timestep, tmp), evaluation=True)
+                    config_with_timestep(config, default, timestep, tmp), evaluation=True)
                 step_s = env.unwrapped.model.opt.timestep
                 s = play(env, model, normalizer, args.episodes)
                 if env is not default:

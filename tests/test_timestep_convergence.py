@@ -83,6 +83,48 @@ def test_mjcf_with_timestep_changes_only_the_timestep(tmp_path):
         mjcf_with_timestep("hat2d_mtg.xml", 0, str(tmp_path))
 
 
+def test_config_with_timestep_keeps_the_env_step(tmp_path):
+    """A configuration at a finer physics step: frame_skip scaled, the env step kept, the
+    other env kwargs kept; a step that does not divide the env step is refused."""
+    from mtg_envs.analysis.convergence import config_with_timestep
+    from mtg_envs.rl.config import load_config
+    from mtg_envs.rl.envs import make_single_env
+
+    config = load_config("pendulum-mtg-goal-dagger-r1-200ep")
+    env = make_single_env(config, evaluation=True)
+    fine = config_with_timestep(config, env, 0.0005, str(tmp_path))
+    env2 = make_single_env(fine, evaluation=True)
+    assert env2.unwrapped.model.opt.timestep == 0.0005 and env2.unwrapped.frame_skip == 20
+    assert env2.unwrapped.dt == pytest.approx(env.unwrapped.dt)
+    assert {k: v for k, v in fine.env_kwargs.items() if k not in ("xml_file", "frame_skip")} \
+        == {k: v for k, v in config.env_kwargs.items() if k not in ("xml_file", "frame_skip")}
+    with pytest.raises(ValueError, match="does not divide the env step"):
+        config_with_timestep(config, env, 0.003, str(tmp_path))
+
+
+def test_physics_timestep_is_the_mjcf_copy_at_that_step(tmp_path):
+    """``physics_timestep`` (set on the loaded model) gives the same episode, step for
+    step, as the MJCF copied at that step; a bad value is refused."""
+    import gymnasium as gym
+
+    kw = dict(reserve=True, smooth_fv=True, frame_skip=20)
+    a = gym.make(PENDULUM, physics_timestep=0.0005, **kw)
+    b = gym.make(PENDULUM, xml_file=mjcf_with_timestep("pendulum_mtg.xml", 0.0005,
+                                                       str(tmp_path)), **kw)
+    assert a.unwrapped.dt == pytest.approx(0.01) and a.unwrapped.model.opt.timestep == 0.0005
+    a.reset(seed=3)
+    b.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        u = rng.uniform(a.action_space.low, a.action_space.high)
+        oa, *_ , ia = a.step(u)
+        ob, *_ , ib = b.step(u)
+        np.testing.assert_array_equal(oa, ob)
+        assert ia["cost_activation"] == ib["cost_activation"]
+    with pytest.raises(ValueError, match="physics_timestep must be a positive"):
+        gym.make(PENDULUM, physics_timestep=-1.0)
+
+
 def test_implicit_step_integrates_close_to_the_mtg_torque_after_the_step(subject01):
     """The integrated torque tau(x_k) + s (v_k+1 - v_k) is nearer tau(x_k+1) than the held
     tau(x_k) at every joint (measured RMS 0.13-1.8 N m against 0.24-9.2)."""

@@ -36,6 +36,22 @@ _OPTION = re.compile(r"<option\b[^>]*>", re.S)
 _TIMESTEP = re.compile(r'timestep\s*=\s*"[^"]*"')
 
 
+def config_with_timestep(config, env, timestep: float, folder: str):
+    """An RL configuration whose env is ``env``'s at physics step ``timestep`` (s): the MJCF
+    copied into ``folder`` (:func:`mjcf_with_timestep`) and the ``frame_skip`` scaled so
+    that the env step, the observations and a policy's clock stay the same.
+    ``ValueError`` where ``timestep`` does not divide the env step."""
+    import dataclasses
+
+    base = env.unwrapped
+    skip = base.frame_skip * base.model.opt.timestep / timestep
+    if abs(skip - round(skip)) > 1e-9:
+        raise ValueError(f"{timestep} s does not divide the env step {base.dt} s")
+    kwargs = {**config.env_kwargs, "xml_file": mjcf_with_timestep(base.fullpath, timestep, folder),
+              "frame_skip": int(round(skip))}
+    return dataclasses.replace(config, env_kwargs=kwargs)
+
+
 def mjcf_with_timestep(xml_file: str, timestep: float, folder: str) -> str:
     """Copy ``xml_file`` and the MJCF files beside it (its includes) into ``folder``
     with the physics step set to ``timestep`` (s); returns the copy's path.

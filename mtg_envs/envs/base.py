@@ -86,6 +86,10 @@ class MTGMujocoEnv(MujocoEnv):
         mtg_implicit: integrate the MTGs' velocity dependence implicitly (default; see
             :mod:`mtg_envs.actuation`); ``False`` holds each MTG torque over the physics
             step (explicit: unstable at 2 ms with Table 3's MTGs, for comparisons only).
+        physics_timestep: the physics step in s instead of the MJCF's ``<option
+            timestep>`` (``None``: the MJCF's); the env step is ``frame_skip`` of them,
+            so pass both to refine the physics and keep the env step (e.g. 0.0005 and 20
+            for the pendulum's 10 ms).
         **kwargs: forwarded to MujocoEnv (render_mode, width, height, camera_name, ...).
     """
 
@@ -97,9 +101,15 @@ class MTGMujocoEnv(MujocoEnv):
     def __init__(self, xml_file, frame_skip, observation_space, *, mtgs: MTGSet | None = None,
                  mtg_options: MTGOptions = MTGOptions(), activation_dynamics: bool = False,
                  mtg_backend: str = "auto", mtg_implicit: bool = True,
-                 contact: str | None = None, contact_backend: str | None = None, **kwargs):
+                 contact: str | None = None, contact_backend: str | None = None,
+                 physics_timestep: float | None = None, **kwargs):
         if int(frame_skip) != frame_skip or frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
+        if physics_timestep is not None and not (
+                isinstance(physics_timestep, (int, float)) and not isinstance(physics_timestep, bool)
+                and np.isfinite(physics_timestep) and physics_timestep > 0):
+            raise ValueError(f"physics_timestep must be a positive number of seconds, got "
+                             f"{physics_timestep!r}")
         for key in ("width", "height"):
             value = kwargs.get(key)
             if value is not None and (isinstance(value, bool) or int(value) != value
@@ -139,6 +149,8 @@ class MTGMujocoEnv(MujocoEnv):
                                 activation_dynamics=activation_dynamics,
                                 contact=self._contact_plugin)
         MujocoEnv.__init__(self, xml_file, int(frame_skip), observation_space, **kwargs)
+        if physics_timestep is not None:  # before anything reads the step (MTGActuation)
+            self.model.opt.timestep = float(physics_timestep)
         self._warning_counts = self.data.warning.number
         self.actuation = None
         if self._plugin is not None and self._plugin["mtgs"] is not None:

@@ -55,7 +55,10 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                  "pendulum-td-goal-dagger-200ep-seed1": ((1.0006, 0.9993, 0.9941, 0.9917), "1111"),
                  "pendulum-mtg-goal-dagger-r1-200ep": ((0.9951, 1.0187, 0.9970, 1.0070), "1111"),
                  "pendulum-mtg-goal-dagger-r1-200ep-seed2": ((1.0111, 1.0294, 0.9875, 1.0026),
-                                                             "1111")}
+                                                             "1111"),
+                 "pendulum-td-goal-dagger-200ep-taper": ((0.9994, 0.9954, 0.9925, 0.9945), "1111"),
+                 "pendulum-td-goal-dagger-200ep-taper-seed2": ((0.9998, 0.9971, 0.9915, 0.9921),
+                                                               "1111")}
 
 
 def test_every_committed_policy_has_a_row():

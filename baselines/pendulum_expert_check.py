@@ -6,9 +6,9 @@ evaluation env, its actions mapped into the agent's as the imitation maps its la
 (``--two-activations``: the MTG env's own flexor and extensor activations instead of the
 policy's one net command per pair; ``--timestep T``: the env's physics at step ``T`` s,
 the env step kept; ``--frame-skip K``: env steps of ``K`` physics steps instead, the
-expert's OCP with one interval per env step as always). Prints its cost over each task's fixed-horizon optimum (mean, worst,
-goals reached, within 2 % with the goal reached, the worst tasks): the floor an imitation
-of this expert can reach in that env.
+expert's OCP with one interval per env step as always). Prints its cost over each task's
+fixed-horizon optimum (mean, worst, goals reached, within 2 % with the goal reached, the
+worst tasks): the floor an imitation of this expert can reach in that env.
 
 ``handover RUN --task-seeds S [S ...]``: on each of those random tasks, the policy of a run
 or committed policy folder plays the first ``s`` env steps and the expert the rest, then
@@ -29,24 +29,21 @@ import mtg_envs  # noqa: F401  (registers the envs)
 from mtg_envs.control import PendulumOCPExpert
 from mtg_envs.envs import env_kinds
 from mtg_envs.jobs.evaluate import REPORT_SEED
-from mtg_envs.rl.evaluation import goal_reached
+from mtg_envs.rl.evaluation import goal_reached, run_episodes
 
 
 def task_cost(env, play, seed):
-    """One episode of random task ``seed`` with ``play(step index, obs)`` choosing the
-    action; ``(cost over the optimum, final angle error deg, final velocity rad/s, optimum)``."""
+    """One episode of random task ``seed`` (:func:`mtg_envs.rl.evaluation.run_episodes`)
+    with ``play(step index, obs)`` choosing the action; ``(cost over the optimum, final
+    angle error deg, final velocity rad/s, optimum)``."""
     from mtg_envs.rl.ocp_reference import pendulum_ocp
 
-    obs, _ = env.reset(seed=seed)
-    cost, k, done = 0.0, 0, False
-    while not done:
-        obs, _, terminated, truncated, info = env.step(play(k, obs))
-        cost += sum(v for key, v in info.items() if key.startswith("cost_"))
-        done, k = terminated or truncated, k + 1
-    base = env.unwrapped
-    optimum = pendulum_ocp(env_kinds(base.spec.id)[1], base.task, env).cost
-    return (cost / optimum, float(np.degrees(base.data.qpos[0] - base.task["q_fin"])),
-            float(base.data.qvel[0]), optimum)
+    steps = iter(range(10**9))
+    rec = run_episodes(lambda obs: play(next(steps), obs), env, 1, seed=seed,
+                       keep_trajectories=False)[0]
+    optimum = pendulum_ocp(env_kinds(env.unwrapped.spec.id)[1], rec["task"], env).cost
+    return (rec["cost"] / optimum, rec["final_angle_error_deg"], rec["final_velocity"],
+            optimum)
 
 
 def expert_player(env):

@@ -61,7 +61,8 @@ def refit(config, seed, X, Y, keep, epochs=None):
     model, venv = fresh(config, seed)
     optim = torch.optim.Adam(imitation._mean_parameters(model.policy), lr=opts["learning_rate"])
     imitation._fit(model.policy, optim, X[keep], Y[keep], epochs or opts["epochs"],
-                   opts["batch_size"], np.random.default_rng(seed))
+                   opts["batch_size"], np.random.default_rng(seed),
+                   schedule=opts["fit_schedule"])
     venv.close()
     return squared_errors(model.policy, X, Y)
 

@@ -218,3 +218,38 @@ def test_tapered_labels_weigh_by_the_steps_left_in_their_own_observation():
     assert set(k) == set(range(1, 21))  # every step of the 0.2 s episodes labelled
     np.testing.assert_allclose(w, np.minimum(1, k / 10), atol=1e-6)
     venv.close()
+
+
+def test_extra_demonstrations_draw_their_tasks_in_the_extra_range():
+    """``extra_trajectories = m``: behaviour cloning gets ``m`` more OCP solutions whose
+    start and goal angles (the labels' first observation and goal) lie in
+    ``extra_task_range``; a range outside the env's ``task_range`` is refused."""
+    from test_rl import tiny
+
+    from mtg_envs.rl.config import load_config
+    from mtg_envs.rl.envs import make_vec_env, normalize
+    from mtg_envs.rl.imitation import pretrain
+    from mtg_envs.rl.training import new_model
+
+    cfg = load_config("pendulum-td-goal-dagger-200ep-taper-near-rest")
+    assert cfg.imitation["extra_trajectories"] == 200
+    cfg = tiny(cfg, env_kwargs={**cfg.env_kwargs, "horizon": 0.2},
+               imitation={**cfg.imitation, "trajectories": 6, "extra_trajectories": 6,
+                          "iterations": 0, "epochs": 2, "bc_replay": 1})
+    venv = normalize(make_vec_env(cfg, 0), cfg)
+    model = new_model(cfg, venv, 0)
+    labels = []
+    stats = pretrain(model, venv, cfg, 0, log=lambda s: None, labels=labels)
+    assert stats["behaviour_cloning"]["solutions"] == 12
+    obs = venv.unnormalize_obs(labels[0][0])
+    assert len(obs) == 12 * 20
+    first = obs[::20]  # each solution's reset state: [q_ini, 0, q_fin, horizon]
+    np.testing.assert_allclose(first[:, 3], 0.2, atol=1e-5)
+    extra = first[6:, [0, 2]]
+    assert np.all(np.abs(extra) <= 0.26 + 1e-6)
+    assert np.abs(first[:6, [0, 2]]).max() > 0.26  # the env's own draws span +-80 deg
+    wide = tiny(cfg, imitation={**cfg.imitation, "extra_task_range": [-1.5, 0.2]})
+    with pytest.raises(ValueError, match=r"extra_task_range \[-1.5, 0.2\] rad must lie inside "
+                                         r"the env's task_range"):
+        pretrain(new_model(wide, venv, 0), venv, wide, 0, log=lambda s: None)
+    venv.close()

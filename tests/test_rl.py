@@ -365,6 +365,20 @@ def test_imitation_tables_are_checked():
             parse_config({**base, "imitation": {"expert": "ocp", "taper_steps": bad}}, "x")
     with pytest.raises(ConfigError, match='taper_steps needs expert = "ocp"'):
         parse_config({**base, "imitation": {"taper_steps": 10}}, "x")
+    with pytest.raises(ConfigError, match="extra_trajectories and extra_task_range go together"):
+        parse_config({**base, "imitation": {"expert": "ocp", "trajectories": 4,
+                                            "extra_trajectories": 2}}, "x")
+    with pytest.raises(ConfigError, match="extra_trajectories add to behaviour cloning's"):
+        parse_config({**base, "imitation": {"expert": "ocp", "extra_trajectories": 2,
+                                            "extra_task_range": [-0.2, 0.2]}}, "x")
+    with pytest.raises(ConfigError, match="extra_task_range must have low < high"):
+        parse_config({**base, "imitation": {"expert": "ocp", "trajectories": 4,
+                                            "extra_trajectories": 2,
+                                            "extra_task_range": [0.2, -0.2]}}, "x")
+    for bad in ("linear", "", 1):
+        with pytest.raises(ConfigError, match=r"fit_schedule must be one of \['constant', "
+                                              r"'cosine'\], got"):
+            parse_config({**base, "imitation": {"fit_schedule": bad}}, "x")
 
 
 def test_ocp_weights_must_fit_the_envs_tracking_ocp():
@@ -460,6 +474,41 @@ def test_per_label_weights_taper_the_last_steps_and_divide_by_the_optimum():
     np.testing.assert_allclose(relative, inverse / inverse.mean())
     both = per_label_weights({**DEFAULTS, "relative_cost": True, "taper_steps": 10}, J, left)
     np.testing.assert_allclose(both, relative * taper)
+
+
+def test_cosine_fit_schedule_anneals_each_fit_to_zero_and_restores_the_rate():
+    """``fit_schedule = "cosine"``: minibatch step ``t`` of ``T`` runs at
+    ``lr * (1 + cos(pi t / T)) / 2`` (the first at ``lr``, the last near 0), the optimiser
+    gets ``lr`` back after the fit; "constant" keeps ``lr`` throughout."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    from mtg_envs.rl.imitation import _fit
+
+    env = gym.make("mtg_envs/PendulumTorque-v1")
+    X = np.random.default_rng(0).normal(size=(100, 4)).astype(np.float32)
+    Y = np.tanh(X[:, :1]).astype(np.float32)
+
+    def rates(schedule):
+        model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+        optim = torch.optim.Adam(model.policy.parameters(), lr=2e-3)
+        seen, step = [], optim.step
+
+        def record(*args, **kwargs):
+            seen.append(optim.param_groups[0]["lr"])
+            return step(*args, **kwargs)
+
+        optim.step = record
+        _fit(model.policy, optim, X, Y, 3, 32, np.random.default_rng(0), schedule=schedule)
+        assert optim.param_groups[0]["lr"] == 2e-3
+        return np.array(seen)
+
+    T = 3 * 4  # 3 epochs of ceil(100 / 32) minibatches
+    np.testing.assert_allclose(rates("cosine"),
+                               1e-3 * (1 + np.cos(np.pi * np.arange(T) / T)), rtol=1e-12)
+    np.testing.assert_allclose(rates("constant"), np.full(T, 2e-3))
+    env.close()
 
 
 def test_bc_replay_pulls_the_actor_to_the_labels_after_each_rollout_not_while_frozen():

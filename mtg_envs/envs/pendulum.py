@@ -157,6 +157,12 @@ class _PendulumEnv(MTGMujocoEnv):
         return self._steps_left * self.dt
 
     @property
+    def task_range(self) -> tuple[float, float] | None:
+        """The ``(low, high)`` range in rad that resets draw start and goal angles from
+        (``None``: the fixed task)."""
+        return self._task_range
+
+    @property
     def task(self) -> dict:
         """The current episode's ``q_ini``, ``q_fin`` (rad) and ``horizon`` (s)."""
         return dict(self._episode)

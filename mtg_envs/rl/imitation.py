@@ -10,7 +10,12 @@ learns. The expert answers from any state the policy visits:
 
 With ``trajectories = n`` (``ocp`` only), behaviour cloning comes first: ``n`` episodes'
 tasks drawn as the env draws them (seeded), each solved once, every step of each optimal
-trajectory a label (:meth:`~mtg_envs.control.PendulumOCPExpert.demonstration`). DAgger
+trajectory a label (:meth:`~mtg_envs.control.PendulumOCPExpert.demonstration`); with
+``extra_trajectories = m`` too, ``m`` more whose start and goal angles are drawn uniformly
+in ``extra_task_range`` (rad, inside the env's ``task_range``): more solutions where the
+env's draws are rare and the evaluation's cost ratio most sensitive, e.g. small moves near
+the bottom, whose optimum is 1-2 % of the median task's (the evaluation still draws as the
+env draws). DAgger
 (Ross et al. 2011) follows: iteration ``i`` (counted from 1 after behaviour cloning, from
 0 without it) plays, at each step, the expert's action with probability ``beta ** i``
 and the policy's otherwise (the last ``policy_iterations`` play the policy alone, beta 0,
@@ -51,7 +56,8 @@ update: PPO may move the policy only as far as the labels let it (the behaviour-
 term of Rajeswaran et al. 2018's DAPG, interleaved rather than added to PPO's loss).
 
 Keys: ``expert`` ("tvlqr"), ``trajectories`` (0), ``iterations`` (4), ``policy_iterations``
-(0), ``steps`` (env steps per iteration, 20000), ``beta`` (0.5), ``noise`` (0.0), ``epochs`` (20), ``batch_size``
+(0), ``extra_trajectories`` (0), ``extra_task_range`` ([]: none), ``steps`` (env steps per
+iteration, 20000), ``beta`` (0.5), ``noise`` (0.0), ``epochs`` (20), ``batch_size``
 (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0), ``critic_warmup`` (env steps, 0: none),
 ``excitation_margin`` (``tvlqr`` on MTG envs with activation dynamics, 0.0: the
 nominal's excitations in ``[m, 1 - m]``, :meth:`~mtg_envs.control.CycleLQR.from_ocp`),
@@ -59,7 +65,12 @@ nominal's excitations in ``[m, 1 - m]``, :meth:`~mtg_envs.control.CycleLQR.from_
 envs, 3 for torque-driven ones, :func:`~mtg_envs.rl.feedforward.tracking_ocp`),
 ``bc_replay`` (minibatches per rollout, 0: none), ``bc_replay_decay`` (1.0),
 ``action_weights`` ([]: all 1), ``relative_cost`` (false), ``relative_cost_floor`` (0.01, the
-cost's units), ``taper_steps`` (env steps, 0: none).
+cost's units), ``taper_steps`` (env steps, 0: none), ``fit_schedule`` ("constant": each
+fit's Adam steps at ``learning_rate``; "cosine": each fit's learning rate falls from
+``learning_rate`` to 0 over its minibatch steps as half a cosine, Loshchilov & Hutter 2017
+without restarts: a constant rate leaves the fit where its last minibatches' noise put it,
+an error about the same in absolute terms on every task, which a small move's cost ratio
+magnifies).
 The imitation's env steps count as training steps (the learning curve's x axis starts
 after them), and its wall time, every expert solve included, as the run's; the
 demonstrations' OCP solves are no env steps and are reported apart (``stats``).
@@ -71,12 +82,16 @@ import time
 
 import numpy as np
 
-DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "iterations": 4, "policy_iterations": 0,
+DEFAULTS = {"expert": "tvlqr", "trajectories": 0, "extra_trajectories": 0,
+            "extra_task_range": [], "iterations": 4, "policy_iterations": 0,
             "steps": 20_000,
             "beta": 0.5, "noise": 0.0, "epochs": 20, "batch_size": 256, "learning_rate": 1e-3,
             "log_std": -2.0, "critic_warmup": 0, "excitation_margin": 0.0,
             "bc_replay": 0, "bc_replay_decay": 1.0, "action_weights": [], "ocp_weights": [],
-            "relative_cost": False, "relative_cost_floor": 0.01, "taper_steps": 0}
+            "relative_cost": False, "relative_cost_floor": 0.01, "taper_steps": 0,
+            "fit_schedule": "constant"}
+#: How a fit's learning rate moves over its minibatch steps (``fit_schedule``).
+FIT_SCHEDULES = ("constant", "cosine")
 #: Experts by name, and the env family each serves.
 EXPERTS = {"tvlqr": "gait", "ocp": "pendulum"}
 
@@ -94,14 +109,24 @@ def check(table: dict, where: str) -> None:
     if table.get("trajectories", 0) and expert != "ocp":
         raise ValueError(f"{where}: [imitation] trajectories (behaviour cloning on OCP "
                          "solutions) needs expert = \"ocp\"")
-    for key in ("trajectories", "iterations", "policy_iterations", "steps", "epochs",
-                "batch_size", "critic_warmup", "bc_replay", "taper_steps"):
+    for key in ("trajectories", "extra_trajectories", "iterations", "policy_iterations",
+                "steps", "epochs", "batch_size", "critic_warmup", "bc_replay", "taper_steps"):
         v = table.get(key, DEFAULTS[key])
-        low = 0 if key in ("critic_warmup", "trajectories", "policy_iterations",
-                           "bc_replay", "taper_steps") else 1
+        low = 0 if key in ("critic_warmup", "trajectories", "extra_trajectories",
+                           "policy_iterations", "bc_replay", "taper_steps") else 1
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise ValueError(f"{where}: [imitation] {key} must be a "
                              f"{'non-negative' if low == 0 else 'positive'} integer, got {v!r}")
+    if bool(table.get("extra_trajectories")) != bool(table.get("extra_task_range")):
+        raise ValueError(f"{where}: [imitation] extra_trajectories and extra_task_range go "
+                         "together (how many more OCP solutions, and the angles' range)")
+    if table.get("extra_task_range"):
+        from ..checks import interval
+
+        if not table.get("trajectories"):
+            raise ValueError(f"{where}: [imitation] extra_trajectories add to behaviour "
+                             "cloning's (trajectories)")
+        interval(f"{where}: [imitation] extra_task_range", table["extra_task_range"])
     beta = table.get("beta", DEFAULTS["beta"])
     if not (isinstance(beta, (int, float)) and 0 <= beta <= 1):
         raise ValueError(f"{where}: [imitation] beta must be in [0, 1], got {beta!r}")
@@ -133,6 +158,10 @@ def check(table: dict, where: str) -> None:
                                        and floor > 0):
         raise ValueError(f"{where}: [imitation] relative_cost_floor must be a positive "
                          f"number, got {floor!r}")
+    schedule = table.get("fit_schedule", DEFAULTS["fit_schedule"])
+    if schedule not in FIT_SCHEDULES:
+        raise ValueError(f"{where}: [imitation] fit_schedule must be one of "
+                         f"{list(FIT_SCHEDULES)}, got {schedule!r}")
     noise = table.get("noise", DEFAULTS["noise"])
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{where}: [imitation] noise must be a non-negative std, got "
@@ -210,13 +239,19 @@ def _make_expert(name, env, label, log, excitation_margin=0.0, ocp_weights=()):
     return expert
 
 
-def _demonstrations(expert, env, n, seed, to_agent, label, log):
+def _demonstrations(expert, env, n, seed, to_agent, label, log, task_range=None):
     """Observations, agent actions, the task's optimum and the env steps left (one per
-    row) of ``n`` OCP solutions from the env's reset states."""
+    row) of ``n`` OCP solutions from the env's reset states (with ``task_range``, start
+    and goal angles drawn uniformly in it, seeded by ``seed``)."""
     obs, act, cost, left = [], [], [], []
     t0 = time.perf_counter()
+    draw = None if task_range is None else np.random.default_rng(seed)
     for k in range(n):
-        env.reset(seed=seed + k)
+        options = None
+        if draw is not None:
+            q_ini, q_fin = draw.uniform(*task_range, 2)
+            options = {"q_ini": float(q_ini), "q_fin": float(q_fin)}
+        env.reset(seed=seed + k, options=options)
         expert.reset()
         o, a = expert.demonstration()
         obs.append(o)
@@ -270,7 +305,7 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
             venv.obs_rms.update(X_new)
         Xn = venv.normalize_obs(X) if hasattr(venv, "normalize_obs") else X
         loss = _fit(policy, optim, Xn, Y, opts["epochs"], opts["batch_size"], rng, weights,
-                    label_weights())
+                    label_weights(), schedule=opts["fit_schedule"])
         spread = float(np.mean(Y.var(axis=0)))  # the MSE of predicting the mean label
         log(f"{label} imitation {what}: {len(X)} labelled states, action MSE {loss:.4g} "
             f"(labels' variance {spread:.4g})")
@@ -283,12 +318,19 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     if opts["trajectories"]:
         X, Y, J, K = _demonstrations(expert, env, opts["trajectories"], 10_000_000 + seed,
                                      to_agent, label, log)
+        solutions = opts["trajectories"]
+        if opts["extra_trajectories"]:
+            _check_extra_range(opts["extra_task_range"], base, config.name)
+            more = _demonstrations(expert, env, opts["extra_trajectories"], 20_000_000 + seed,
+                                   to_agent, label, log, opts["extra_task_range"])
+            X, Y, J, K = (np.concatenate([a, b]) for a, b in zip((X, Y, J, K), more))
+            solutions += opts["extra_trajectories"]
         obs_all.append(X)
         act_all.append(Y)
         cost_all.append(J)
         left_all.append(K)
-        n, loss, spread = fit(X, f"behaviour cloning on {opts['trajectories']} OCP solutions")
-        stats["behaviour_cloning"] = {"solutions": opts["trajectories"], "samples": n,
+        n, loss, spread = fit(X, f"behaviour cloning on {solutions} OCP solutions")
+        stats["behaviour_cloning"] = {"solutions": solutions, "samples": n,
                                       "loss": loss, "label_variance": spread,
                                       "wall_s": time.perf_counter() - t0}
         first = 1
@@ -349,6 +391,14 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
     stats.update({"steps": steps, "wall_s": time.perf_counter() - t0,
                   "expert": {k: float(v) for k, v in expert.stats.items()}})
     return stats
+
+
+def _check_extra_range(task_range, base, name: str) -> None:
+    """``ValueError`` unless ``extra_task_range`` lies inside the env's ``task_range``."""
+    env_range = base.task_range
+    if env_range is None or not (env_range[0] <= task_range[0] and task_range[1] <= env_range[1]):
+        raise ValueError(f"{name}: [imitation] extra_task_range {list(task_range)} rad must lie "
+                         f"inside the env's task_range {env_range} (the tasks it trains for)")
 
 
 def per_label_weights(opts: dict, task_optimum, steps_left):
@@ -519,21 +569,31 @@ def _bc_step(policy, optim, X, Y, idx, weights=None):
 
 
 def _fit(policy, optim, X, Y, epochs, batch_size, rng, weights=None,
-         label_weights=None) -> float:
+         label_weights=None, schedule: str = "constant") -> float:
     """Fit the policy's action mean to ``Y`` on normalised observations ``X`` (squared
     errors weighted per action by ``weights`` and per label by ``label_weights``, if
-    given); returns the (unweighted) mean squared error."""
+    given; ``schedule``: the learning rate over the fit's minibatch steps, see
+    ``fit_schedule``, from the rate ``optim`` was made with, which it gets back after the
+    fit); returns the (unweighted) mean squared error."""
     import torch
 
     Xt = torch.as_tensor(X, dtype=torch.float32)
     Yt = torch.as_tensor(Y, dtype=torch.float32)
     n = len(Xt)
     weights = _label_weights(weights, label_weights, n)
+    base_lr = [g["lr"] for g in optim.param_groups]
+    total, done = epochs * -(-n // batch_size), 0
     policy.set_training_mode(True)
     for _ in range(epochs):
         order = torch.as_tensor(rng.permutation(n))
         for k in range(0, n, batch_size):
+            if schedule == "cosine":
+                for g, lr in zip(optim.param_groups, base_lr):
+                    g["lr"] = lr * 0.5 * (1.0 + np.cos(np.pi * done / total))
             _bc_step(policy, optim, Xt, Yt, order[k:k + batch_size], weights)
+            done += 1
+    for g, lr in zip(optim.param_groups, base_lr):
+        g["lr"] = lr
     policy.set_training_mode(False)
     with torch.no_grad():
         return float(torch.mean((_action_mean(policy, Xt) - Yt) ** 2))

@@ -58,7 +58,11 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                                                              "1111"),
                  "pendulum-td-goal-dagger-200ep-taper": ((0.9994, 0.9954, 0.9925, 0.9945), "1111"),
                  "pendulum-td-goal-dagger-200ep-taper-seed2": ((0.9998, 0.9971, 0.9915, 0.9921),
-                                                               "1111")}
+                                                               "1111"),
+                 "pendulum-td-goal-dagger-200ep-taper-cosine": ((0.9999, 0.9978, 0.9895, 0.9926),
+                                                                "1111"),
+                 "pendulum-td-goal-dagger-200ep-taper-cosine-seed2": (
+                     (0.9996, 0.9968, 0.9896, 0.9921), "1111")}
 
 
 def test_every_committed_policy_has_a_row():

@@ -37,6 +37,23 @@ def test_a_transcription_re_solves_with_other_ends_as_a_fresh_solve():
         nlp.solve(guess=(again.x[:-1], again.u))
 
 
+def test_a_final_tolerance_lets_the_end_lie_in_its_band_and_costs_less():
+    """``final_tolerance``: the end anywhere within the band around the fixed end; the
+    optimum no dearer than the exact end's, ending at the band's edge (a cheaper end is
+    nearer the start), and a zero band the exact end's."""
+    nlp = transcribe(build("TD", -1.0, 0.5, intervals=40, final_time=1.0))
+    exact = nlp.solve()
+    tol = np.array([np.radians(1.0), 0.1])
+    band = nlp.solve(final_tolerance=tol)
+    assert exact.success and band.success
+    assert band.cost < exact.cost
+    assert np.all(np.abs(band.x[-1] - [0.5, 0.0]) <= tol + 1e-9)
+    assert band.x[-1][0] == pytest.approx(0.5 - tol[0], abs=1e-5)
+    assert nlp.solve(final_tolerance=[0.0, 0.0]).cost == pytest.approx(exact.cost, rel=1e-8)
+    with pytest.raises(ValueError, match="final_tolerance must be 2 non-negative"):
+        nlp.solve(final_tolerance=[0.1, -0.1])
+
+
 def _play(env, expert, options):
     obs, _ = env.reset(seed=0, options=options)
     expert.reset()
@@ -253,3 +270,22 @@ def test_extra_demonstrations_draw_their_tasks_in_the_extra_range():
                                          r"the env's task_range"):
         pretrain(new_model(wide, venv, 0), venv, wide, 0, log=lambda s: None)
     venv.close()
+
+
+def test_the_goal_bands_optimum_ends_in_the_band_for_less():
+    """:func:`pendulum_band_ocp`: the env's task solved with its end anywhere within the
+    goal flag's 1 deg and 0.1 rad/s, no dearer than the exact end's optimum, its end
+    inside the band (the flag counts it as reached) and on its edge."""
+    from mtg_envs.rl.evaluation import goal_reached
+    from mtg_envs.rl.ocp_reference import pendulum_band_ocp, pendulum_ocp
+
+    env = gym.make("mtg_envs/PendulumTorque-v1")
+    env.reset(seed=0, options={"preset": "IV"})
+    task = env.unwrapped.task
+    exact, band = pendulum_ocp("TD", task, env), pendulum_band_ocp("TD", task, env)
+    assert band.success and band.cost < exact.cost
+    q_end, v_end = band.x[-1]
+    assert goal_reached(math.degrees(q_end - task["q_fin"]), v_end)
+    assert max(abs(math.degrees(q_end - task["q_fin"])), abs(v_end) / 0.1) == pytest.approx(
+        1.0, abs=1e-4)
+    env.close()

@@ -405,10 +405,29 @@ class Transcription:
         lbw[k:k + self.nx] = np.where(free, box_lo, x)
         ubw[k:k + self.nx] = np.where(free, box_hi, x)
 
-    def solve(self, x_initial=None, x_final=None, guess=None) -> Solution:
+    def _widen_end(self, lbw, ubw, point, tolerance):
+        """Let the fixed states at ``point`` lie within ``tolerance`` of their values."""
+        tol = np.asarray(tolerance, float).ravel()
+        if tol.shape != (self.nx,) or not np.all(np.isfinite(tol)) or np.any(tol < 0):
+            raise ValueError(f"final_tolerance must be {self.nx} non-negative finite values "
+                             f"(the states' units), got {tolerance!r}")
+        k = point * (self.nx + self.nu)
+        lo, hi = lbw[k:k + self.nx], ubw[k:k + self.nx]
+        fixed = lo == hi
+        centre = lo.copy()
+        lbw[k:k + self.nx] = np.where(fixed, np.maximum(self._box[0][point],
+                                                        centre - tol / self._xs), lo)
+        ubw[k:k + self.nx] = np.where(fixed, np.minimum(self._box[1][point],
+                                                        centre + tol / self._xs), hi)
+
+    def solve(self, x_initial=None, x_final=None, guess=None,
+              final_tolerance=None) -> Solution:
         """Solve; ``x_initial``/``x_final`` replace the problem's fixed ends (NaN = free),
         ``guess`` = ``(x, u)`` at the points (``(n_points, nx)``, ``(n_points, nu)``; with a
-        free final time ``(x, u, T)``) replaces its initial guess."""
+        free final time ``(x, u, T)``) replaces its initial guess. ``final_tolerance``
+        (one non-negative value per state, the states' units) lets the end lie anywhere
+        within that distance of its fixed value (inside the state bounds) instead of on it:
+        e.g. the optimum of a task whose success needs only a goal band."""
         t1 = time.perf_counter()
         nx, nu, npts = self.nx, self.nu, len(self.t_fraction)
         lbw, ubw, w0 = self._lbw.copy(), self._ubw.copy(), self._w0.copy()
@@ -416,6 +435,8 @@ class Transcription:
             self._fix(lbw, ubw, 0, x_initial, "x_initial")
         if x_final is not None:
             self._fix(lbw, ubw, npts - 1, x_final, "x_final")
+        if final_tolerance is not None:
+            self._widen_end(lbw, ubw, npts - 1, final_tolerance)
         if guess is not None:
             gx, gu = (np.asarray(v, float) for v in guess[:2])
             if gx.shape != (npts, nx) or gu.shape != (npts, nu):

@@ -1,7 +1,8 @@
 """The optimal control solution of the task an agent is evaluated on, solved once.
 
 :func:`pendulum_ocp`: the episode's task (start, goal, the env's horizon as fixed final
-time) by :func:`mtg_envs.ocp.predict`; :func:`gait_ocp`: the env's reference cycle by
+time) by :func:`mtg_envs.ocp.predict`; :func:`pendulum_band_ocp`: the same with its end
+anywhere in the goal flag's band; :func:`gait_ocp`: the env's reference cycle by
 :func:`mtg_envs.rl.feedforward.tracking_ocp` (the env's own model, MTG table and ground).
 Solutions are cached per process by what defines the problem.
 """
@@ -26,6 +27,31 @@ def pendulum_ocp(kind, task, env):
     if key not in _OCP_CACHE:
         _OCP_CACHE[key] = predict(kind, q_ini=task["q_ini"], q_fin=task["q_fin"],
                                   final_time=task["horizon"], intervals=100, **bound)
+    return _OCP_CACHE[key]
+
+
+def pendulum_band_ocp(kind, task, env):
+    """The optimum of ``task`` as :func:`pendulum_ocp`'s, but with its end anywhere in the
+    goal flag's band (within :data:`~mtg_envs.rl.evaluation.GOAL_ANGLE_DEG` of the goal and
+    :data:`~mtg_envs.rl.evaluation.GOAL_VELOCITY` of rest) instead of at rest on the goal:
+    the least a policy whose episode counts as reaching the goal can cost. Solved from the
+    exact end's optimum (the same mesh and scheme)."""
+    import math
+
+    from ..control.pendulum_expert import reserve_bound
+    from ..ocp.pendulum import build
+    from ..ocp.transcription import transcribe
+    from .evaluation import GOAL_ANGLE_DEG, GOAL_VELOCITY
+
+    exact = pendulum_ocp(kind, task, env)
+    bound = reserve_bound(env)
+    key = ("band", kind, round(task["q_ini"], 9), round(task["q_fin"], 9),
+           round(task["horizon"], 9), bound.get("reserve_limit"))
+    if key not in _OCP_CACHE:
+        nlp = transcribe(build(kind, task["q_ini"], task["q_fin"], intervals=100,
+                               final_time=task["horizon"], **bound))
+        _OCP_CACHE[key] = nlp.solve(guess=(exact.x, exact.u), final_tolerance=[
+            math.radians(GOAL_ANGLE_DEG), GOAL_VELOCITY])
     return _OCP_CACHE[key]
 
 

@@ -62,7 +62,11 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                  "pendulum-td-goal-dagger-200ep-taper-cosine": ((0.9999, 0.9978, 0.9895, 0.9926),
                                                                 "1111"),
                  "pendulum-td-goal-dagger-200ep-taper-cosine-seed2": (
-                     (0.9996, 0.9968, 0.9896, 0.9921), "1111")}
+                     (0.9996, 0.9968, 0.9896, 0.9921), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine": ((0.9982, 1.0131, 0.9867, 1.0008),
+                                                              "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-seed2": (
+                     (0.9985, 1.0094, 0.9834, 0.9981), "1111")}
 
 
 def test_every_committed_policy_has_a_row():

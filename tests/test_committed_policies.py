@@ -66,7 +66,11 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine": ((0.9982, 1.0131, 0.9867, 1.0008),
                                                               "1111"),
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine-seed2": (
-                     (0.9985, 1.0094, 0.9834, 0.9981), "1111")}
+                     (0.9985, 1.0094, 0.9834, 0.9981), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest": (
+                     (1.0067, 1.0109, 0.9937, 1.0021), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-seed0": (
+                     (1.0033, 1.0085, 0.9936, 1.0019), "1111")}
 
 
 def test_every_committed_policy_has_a_row():

@@ -208,6 +208,19 @@ def test_random_task_evaluation_refuses_a_policy_without_a_task_range(capsys):
     assert "--random-tasks must be positive" in err[0]
 
 
+def _imitated(cfg):
+    """``pretrain`` on a fresh model of ``cfg`` (seed 0): its normalising vec env, the
+    statistics and the labels ``(observations, actions, weights)``."""
+    from mtg_envs.rl.envs import make_vec_env, normalize
+    from mtg_envs.rl.imitation import pretrain
+    from mtg_envs.rl.training import new_model
+
+    venv = normalize(make_vec_env(cfg, 0), cfg)
+    labels = []
+    stats = pretrain(new_model(cfg, venv, 0), venv, cfg, 0, log=lambda s: None, labels=labels)
+    return venv, stats, labels[0]
+
+
 def test_tapered_labels_weigh_by_the_steps_left_in_their_own_observation():
     """``taper_steps``: every label's weight, behaviour cloning's and DAgger's, is
     min(1, k / K) with k the env steps left that its own observation says (time_left / dt):
@@ -215,20 +228,13 @@ def test_tapered_labels_weigh_by_the_steps_left_in_their_own_observation():
     from test_rl import tiny
 
     from mtg_envs.rl.config import load_config
-    from mtg_envs.rl.envs import make_vec_env, normalize
-    from mtg_envs.rl.imitation import pretrain
-    from mtg_envs.rl.training import new_model
 
     cfg = load_config("pendulum-mtg-I-dagger-r1-taper")
     assert cfg.imitation["taper_steps"] == 10
     cfg = tiny(cfg, env_kwargs={**cfg.env_kwargs, "horizon": 0.2},
                imitation={**cfg.imitation, "iterations": 1, "policy_iterations": 1,
                           "steps": 30, "epochs": 5, "bc_replay": 1})
-    venv = normalize(make_vec_env(cfg, 0), cfg)
-    model = new_model(cfg, venv, 0)
-    labels = []
-    stats = pretrain(model, venv, cfg, 0, log=lambda s: None, labels=labels)
-    X, Y, w = labels[0]
+    venv, stats, (X, Y, w) = _imitated(cfg)
     assert len(X) == 20 + 2 * 30 and stats["steps"] == 60
     time_left = venv.unnormalize_obs(X)[:, 3]
     k = np.round(time_left / 0.01)
@@ -244,7 +250,6 @@ def test_extra_demonstrations_draw_their_tasks_in_the_extra_range():
     from test_rl import tiny
 
     from mtg_envs.rl.config import load_config
-    from mtg_envs.rl.envs import make_vec_env, normalize
     from mtg_envs.rl.imitation import pretrain
     from mtg_envs.rl.training import new_model
 
@@ -253,12 +258,9 @@ def test_extra_demonstrations_draw_their_tasks_in_the_extra_range():
     cfg = tiny(cfg, env_kwargs={**cfg.env_kwargs, "horizon": 0.2},
                imitation={**cfg.imitation, "trajectories": 6, "extra_trajectories": 6,
                           "iterations": 0, "epochs": 2, "bc_replay": 1})
-    venv = normalize(make_vec_env(cfg, 0), cfg)
-    model = new_model(cfg, venv, 0)
-    labels = []
-    stats = pretrain(model, venv, cfg, 0, log=lambda s: None, labels=labels)
+    venv, stats, labels = _imitated(cfg)
     assert stats["behaviour_cloning"]["solutions"] == 12
-    obs = venv.unnormalize_obs(labels[0][0])
+    obs = venv.unnormalize_obs(labels[0])
     assert len(obs) == 12 * 20
     first = obs[::20]  # each solution's reset state: [q_ini, 0, q_fin, horizon]
     np.testing.assert_allclose(first[:, 3], 0.2, atol=1e-5)

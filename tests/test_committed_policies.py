@@ -70,7 +70,11 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest": (
                      (1.0067, 1.0109, 0.9937, 1.0021), "1111"),
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-seed0": (
-                     (1.0033, 1.0085, 0.9936, 1.0019), "1111")}
+                     (1.0033, 1.0085, 0.9936, 1.0019), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms": (
+                     (1.0012, 1.0043, 0.9933, 1.0003), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-seed0": (
+                     (0.9976, 1.0011, 0.9911, 1.0002), "1111")}
 
 
 def test_every_committed_policy_has_a_row():

@@ -15,25 +15,35 @@ Usage: ``python baselines/goal_band_optimum.py baselines/policies/pendulum-td-go
 """
 
 import argparse
+import os
 
 import numpy as np
 
 import mtg_envs  # noqa: F401  (registers the envs)
 from mtg_envs.envs import env_kinds
 from mtg_envs.jobs.evaluate import REPORT_SEED, evaluate_run
+from mtg_envs.rl.config import load_config
 from mtg_envs.rl.envs import make_single_env
 from mtg_envs.rl.ocp_reference import pendulum_band_ocp
-from mtg_envs.rl.training import load_run
 
 
-def band_ratios(run_dir, random_tasks=None, seed=REPORT_SEED):
+def run_config(run_dir):
+    """The run's resolved configuration; ``SystemExit`` unless it is a pendulum run."""
+    path = os.path.join(run_dir, "config.toml")
+    if not os.path.isfile(path):
+        raise SystemExit(f"mtg-envs: {run_dir}: no config.toml (a run or committed policy "
+                         "folder is needed)")
+    config = load_config(path)
+    if env_kinds(config.env_id)[0] != "pendulum":
+        raise SystemExit(f"mtg-envs: {run_dir}: a pendulum run is needed, not {config.env_id}")
+    return config
+
+
+def band_ratios(run_dir, config, random_tasks=None, seed=REPORT_SEED):
     """Per task of the run's evaluation: ``(RL cost, exact optimum, band optimum, goal
     reached)``."""
     result, _, _ = evaluate_run(run_dir, seed=seed, random_tasks=random_tasks)
-    config = load_run(run_dir)[0]
-    family, kind = env_kinds(config.env_id)
-    if family != "pendulum":
-        raise SystemExit(f"mtg-envs: {run_dir}: a pendulum run is needed, not {config.env_id}")
+    kind = env_kinds(config.env_id)[1]
     env = make_single_env(config, evaluation=True)
     rows = []
     for t in result["tasks"]:
@@ -54,12 +64,13 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.random_tasks is not None and args.random_tasks < 1:
         raise SystemExit(f"mtg-envs: --random-tasks must be positive, got {args.random_tasks}")
-    for run in args.runs:
-        rows = band_ratios(run, args.random_tasks, args.seed)
+    configs = [run_config(run) for run in args.runs]  # every folder checked first
+    for run, config in zip(args.runs, configs):
+        rows = band_ratios(run, config, args.random_tasks, args.seed)
         rl, exact, band, reached = rows.T
         over_exact, over_band = rl / exact, rl / band
-        print(f"{run}: {len(rows)} tasks ({'I-IV' if args.random_tasks is None else 'random'}, "
-              f"seeds {args.seed} on), goal reached in {int(reached.sum())}")
+        tasks = "I-IV" if args.random_tasks is None else f"random, seeds {args.seed} on"
+        print(f"{run}: {len(rows)} tasks ({tasks}), goal reached in {int(reached.sum())}")
         print(f"  over the exact end's optimum: mean {over_exact.mean():.4f}, worst "
               f"{over_exact.max():.4f}")
         print(f"  over the goal band's optimum: mean {over_band.mean():.4f}, worst "

@@ -21,6 +21,7 @@ baselines/policies/pendulum-td-goal-dagger-200ep --task-seeds 20027 20075`` (1 m
 """
 
 import argparse
+import itertools
 import tempfile
 
 import numpy as np
@@ -38,7 +39,7 @@ def task_cost(env, play, seed):
     angle error deg, final velocity rad/s, optimum)``."""
     from mtg_envs.rl.ocp_reference import pendulum_ocp
 
-    steps = iter(range(10**9))
+    steps = itertools.count()
     rec = run_episodes(lambda obs: play(next(steps), obs), env, 1, seed=seed,
                        keep_trajectories=False)[0]
     optimum = pendulum_ocp(env_kinds(env.unwrapped.spec.id)[1], rec["task"], env).cost

@@ -13,6 +13,14 @@ from ..envs import env_kinds
 from .feedforward import ocp_grf, ocp_mtg_table, tracking_ocp
 
 _OCP_CACHE: dict = {}
+#: Mesh intervals of the pendulum's reference optima (the expert's and the evaluation's).
+PENDULUM_INTERVALS = 100
+
+
+def _pendulum_key(what, kind, task, bound):
+    """What defines a pendulum reference optimum: its kind of end, model, task and bound."""
+    return (what, kind, round(task["q_ini"], 9), round(task["q_fin"], 9),
+            round(task["horizon"], 9), bound.get("reserve_limit"))
 
 
 def pendulum_ocp(kind, task, env):
@@ -22,11 +30,11 @@ def pendulum_ocp(kind, task, env):
     from ..ocp import predict
 
     bound = reserve_bound(env)
-    key = (kind, round(task["q_ini"], 9), round(task["q_fin"], 9), round(task["horizon"], 9),
-           bound.get("reserve_limit"))
+    key = _pendulum_key("exact", kind, task, bound)
     if key not in _OCP_CACHE:
         _OCP_CACHE[key] = predict(kind, q_ini=task["q_ini"], q_fin=task["q_fin"],
-                                  final_time=task["horizon"], intervals=100, **bound)
+                                  final_time=task["horizon"], intervals=PENDULUM_INTERVALS,
+                                  **bound)
     return _OCP_CACHE[key]
 
 
@@ -34,8 +42,9 @@ def pendulum_band_ocp(kind, task, env):
     """The optimum of ``task`` as :func:`pendulum_ocp`'s, but with its end anywhere in the
     goal flag's band (within :data:`~mtg_envs.rl.evaluation.GOAL_ANGLE_DEG` of the goal and
     :data:`~mtg_envs.rl.evaluation.GOAL_VELOCITY` of rest) instead of at rest on the goal:
-    the least a policy whose episode counts as reaching the goal can cost. Solved from the
-    exact end's optimum (the same mesh and scheme)."""
+    about the least a policy whose episode counts as reaching the goal can cost (a local
+    optimum, solved from the exact end's, which is the best of :func:`mtg_envs.ocp.predict`'s starts;
+    the same mesh and scheme)."""
     import math
 
     from ..control.pendulum_expert import reserve_bound
@@ -45,10 +54,9 @@ def pendulum_band_ocp(kind, task, env):
 
     exact = pendulum_ocp(kind, task, env)
     bound = reserve_bound(env)
-    key = ("band", kind, round(task["q_ini"], 9), round(task["q_fin"], 9),
-           round(task["horizon"], 9), bound.get("reserve_limit"))
+    key = _pendulum_key("band", kind, task, bound)
     if key not in _OCP_CACHE:
-        nlp = transcribe(build(kind, task["q_ini"], task["q_fin"], intervals=100,
+        nlp = transcribe(build(kind, task["q_ini"], task["q_fin"], intervals=PENDULUM_INTERVALS,
                                final_time=task["horizon"], **bound))
         _OCP_CACHE[key] = nlp.solve(guess=(exact.x, exact.u), final_tolerance=[
             math.radians(GOAL_ANGLE_DEG), GOAL_VELOCITY])

@@ -74,7 +74,11 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms": (
                      (1.0012, 1.0043, 0.9933, 1.0003), "1111"),
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-seed0": (
-                     (0.9976, 1.0011, 0.9911, 1.0002), "1111")}
+                     (0.9976, 1.0011, 0.9911, 1.0002), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4": (
+                     (0.9954, 1.0030, 0.9894, 1.0007), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4-seed0": (
+                     (0.9949, 1.0006, 0.9864, 1.0013), "1111")}
 
 
 def test_every_committed_policy_has_a_row():

@@ -76,6 +76,13 @@ def test_base_configurations_merge_tables_and_resolve_to_toml(tmp_path):
 
     again = parse_config(tomllib.loads(to_toml(cfg)), cfg.name)
     assert again.replace(path="") == cfg.replace(path="")
+    assert to_toml(cfg).splitlines()[0].endswith(str(tmp_path / "child.toml"))  # a user's file: as given
+
+
+def test_a_bundled_configuration_resolves_without_the_machine_s_path():
+    header = to_toml(load_config("pendulum-td-I-ppo")).splitlines()[0]
+    assert header == ("# pendulum-td-I-ppo, resolved by mtg_envs.rl.config from "
+                      "mtg_envs/rl/configs/pendulum-td-I-ppo.toml")
 
 
 def test_algorithms_by_name_from_sb3_and_contrib():

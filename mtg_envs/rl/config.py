@@ -241,9 +241,19 @@ def _toml_value(v) -> str:
     raise ConfigError(f"cannot write {v!r} ({type(v).__name__}) to TOML")
 
 
+def _provenance(path: str | None) -> str:
+    """Where a configuration came from, for a run folder's header: a bundled one by its
+    path inside the package (no machine's absolute path in a shipped file), others as given."""
+    if not path:
+        return "memory"
+    if os.path.dirname(os.path.abspath(path)) == os.path.abspath(CONFIG_DIR):
+        return f"mtg_envs/rl/configs/{os.path.basename(path)}"
+    return path
+
+
 def to_toml(config: TrainConfig) -> str:
     """The configuration, resolved (no ``base``), as TOML: what a run folder keeps."""
-    lines = [f"# {config.name}, resolved by mtg_envs.rl.config from {config.path or 'memory'}"]
+    lines = [f"# {config.name}, resolved by mtg_envs.rl.config from {_provenance(config.path)}"]
     tables = []
     for f in fields(TrainConfig):
         if f.name in ("name", "path"):

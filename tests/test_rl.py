@@ -76,7 +76,8 @@ def test_base_configurations_merge_tables_and_resolve_to_toml(tmp_path):
 
     again = parse_config(tomllib.loads(to_toml(cfg)), cfg.name)
     assert again.replace(path="") == cfg.replace(path="")
-    assert to_toml(cfg).splitlines()[0].endswith(str(tmp_path / "child.toml"))  # a user's file: as given
+    header = to_toml(cfg).splitlines()[0]
+    assert header.endswith(str(tmp_path / "child.toml"))  # a user's own file: named as given
 
 
 def test_a_bundled_configuration_resolves_without_the_machine_s_path():

@@ -246,7 +246,8 @@ def test_tapered_labels_weigh_by_the_steps_left_in_their_own_observation():
 def test_extra_demonstrations_draw_their_tasks_in_the_extra_range():
     """``extra_trajectories = m``: behaviour cloning gets ``m`` more OCP solutions whose
     start and goal angles (the labels' first observation and goal) lie in
-    ``extra_task_range``; a range outside the env's ``task_range`` is refused."""
+    ``extra_task_range``; a range outside the env's ``task_range`` is refused; lists give
+    several sets, each in its range."""
     from test_rl import tiny
 
     from mtg_envs.rl.config import load_config
@@ -272,6 +273,17 @@ def test_extra_demonstrations_draw_their_tasks_in_the_extra_range():
                                          r"the env's task_range"):
         pretrain(new_model(wide, venv, 0), venv, wide, 0, log=lambda s: None)
     venv.close()
+    # Several sets: one count per range, each set's angles in its own range, the first
+    # set drawn as the single range's (the same seed).
+    two = tiny(cfg, imitation={**cfg.imitation, "extra_trajectories": [6, 4],
+                               "extra_task_range": [[-0.26, 0.26], [0.9, 1.3]]})
+    venv2, stats2, labels2 = _imitated(two)
+    assert stats2["behaviour_cloning"]["solutions"] == 16
+    first2 = venv2.unnormalize_obs(labels2[0])[::20]
+    np.testing.assert_allclose(first2[:12], first, atol=1e-5)
+    far = first2[12:, [0, 2]]
+    assert len(far) == 4 and np.all((far >= 0.9 - 1e-6) & (far <= 1.3 + 1e-6))
+    venv2.close()
 
 
 def test_the_goal_bands_optimum_ends_in_the_band_for_less():

@@ -383,6 +383,18 @@ def test_imitation_tables_are_checked():
         parse_config({**base, "imitation": {"expert": "ocp", "trajectories": 4,
                                             "extra_trajectories": 2,
                                             "extra_task_range": [0.2, -0.2]}}, "x")
+    ocp = {"expert": "ocp", "trajectories": 4}
+    for counts, ranges, why in (
+            ([2, 3], [[-0.2, 0.2]], "needs one count per extra_task_range, got 2 and 1"),
+            ([2], [-0.2, 0.2], "is a list where extra_task_range is a list of ranges"),
+            (2, [[-0.2, 0.2]], "is a list where extra_task_range is a list of ranges"),
+            ([2, 0], [[-0.2, 0.2], [0.5, 0.9]], "must be positive integers, got 0"),
+            ([2, 1], [[-0.2, 0.2], [0.9, 0.5]], "extra_task_range must have low < high")):
+        with pytest.raises(ConfigError, match=why):
+            parse_config({**base, "imitation": {**ocp, "extra_trajectories": counts,
+                                                "extra_task_range": ranges}}, "x")
+    parse_config({**base, "imitation": {**ocp, "extra_trajectories": [2, 1],
+                                        "extra_task_range": [[-0.2, 0.2], [0.5, 0.9]]}}, "x")
     for bad in ("linear", "", 1):
         with pytest.raises(ConfigError, match=r"fit_schedule must be one of \['constant', "
                                               r"'cosine'\], got"):

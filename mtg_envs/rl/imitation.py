@@ -15,7 +15,9 @@ trajectory a label (:meth:`~mtg_envs.control.PendulumOCPExpert.demonstration`); 
 in ``extra_task_range`` (rad, inside the env's ``task_range``): more solutions where the
 env's draws are rare and the evaluation's cost ratio most sensitive, e.g. small moves near
 the bottom, whose optimum is 1-2 % of the median task's (the evaluation still draws as the
-env draws). DAgger
+env draws); several such sets as lists, ``extra_trajectories = [m1, m2]`` and
+``extra_task_range = [[lo1, hi1], [lo2, hi2]]``, one count per range (each set seeded
+apart, the first as a single range's). DAgger
 (Ross et al. 2011) follows: iteration ``i`` (counted from 1 after behaviour cloning, from
 0 without it) plays, at each step, the expert's action with probability ``beta ** i``
 and the policy's otherwise (the last ``policy_iterations`` play the policy alone, beta 0,
@@ -56,7 +58,8 @@ update: PPO may move the policy only as far as the labels let it (the behaviour-
 term of Rajeswaran et al. 2018's DAPG, interleaved rather than added to PPO's loss).
 
 Keys: ``expert`` ("tvlqr"), ``trajectories`` (0), ``iterations`` (4), ``policy_iterations``
-(0), ``extra_trajectories`` (0), ``extra_task_range`` ([]: none), ``steps`` (env steps per
+(0), ``extra_trajectories`` (0, or a list), ``extra_task_range`` ([]: none; a pair, or a
+list of pairs), ``steps`` (env steps per
 iteration, 20000), ``beta`` (0.5), ``noise`` (0.0), ``epochs`` (20), ``batch_size``
 (256), ``learning_rate`` (1e-3), ``log_std`` (-2.0), ``critic_warmup`` (env steps, 0: none),
 ``excitation_margin`` (``tvlqr`` on MTG envs with activation dynamics, 0.0: the
@@ -109,24 +112,17 @@ def check(table: dict, where: str) -> None:
     if table.get("trajectories", 0) and expert != "ocp":
         raise ValueError(f"{where}: [imitation] trajectories (behaviour cloning on OCP "
                          "solutions) needs expert = \"ocp\"")
-    for key in ("trajectories", "extra_trajectories", "iterations", "policy_iterations",
+    for key in ("trajectories", "iterations", "policy_iterations",
                 "steps", "epochs", "batch_size", "critic_warmup", "bc_replay", "taper_steps"):
         v = table.get(key, DEFAULTS[key])
-        low = 0 if key in ("critic_warmup", "trajectories", "extra_trajectories",
+        low = 0 if key in ("critic_warmup", "trajectories",
                            "policy_iterations", "bc_replay", "taper_steps") else 1
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise ValueError(f"{where}: [imitation] {key} must be a "
                              f"{'non-negative' if low == 0 else 'positive'} integer, got {v!r}")
-    if bool(table.get("extra_trajectories")) != bool(table.get("extra_task_range")):
-        raise ValueError(f"{where}: [imitation] extra_trajectories and extra_task_range go "
-                         "together (how many more OCP solutions, and the angles' range)")
-    if table.get("extra_task_range"):
-        from ..checks import interval
-
-        if not table.get("trajectories"):
-            raise ValueError(f"{where}: [imitation] extra_trajectories add to behaviour "
-                             "cloning's (trajectories)")
-        interval(f"{where}: [imitation] extra_task_range", table["extra_task_range"])
+    if extra_sets(table, where) and not table.get("trajectories"):
+        raise ValueError(f"{where}: [imitation] extra_trajectories add to behaviour "
+                         "cloning's (trajectories)")
     beta = table.get("beta", DEFAULTS["beta"])
     if not (isinstance(beta, (int, float)) and 0 <= beta <= 1):
         raise ValueError(f"{where}: [imitation] beta must be in [0, 1], got {beta!r}")
@@ -166,6 +162,37 @@ def check(table: dict, where: str) -> None:
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{where}: [imitation] noise must be a non-negative std, got "
                          f"{noise!r}")
+
+
+def extra_sets(table: dict, where: str = "imitation") -> list[tuple[int, tuple[float, float]]]:
+    """``(count, (low, high))`` of each set of extra OCP solutions in ``table``
+    (``extra_trajectories`` and ``extra_task_range``: an integer and a pair, or a list of
+    each, one count per range); ``ValueError`` naming what is wrong."""
+    from ..checks import interval
+
+    counts, ranges = table.get("extra_trajectories", 0), table.get("extra_task_range", [])
+    if bool(counts) != bool(ranges):
+        raise ValueError(f"{where}: [imitation] extra_trajectories and extra_task_range go "
+                         "together (how many more OCP solutions, and the angles' range)")
+    if not counts:
+        return []
+    several = isinstance(counts, list)
+    if several != (isinstance(ranges, list) and all(isinstance(r, (list, tuple))
+                                                     for r in ranges)):
+        raise ValueError(f"{where}: [imitation] extra_trajectories is a list where "
+                         "extra_task_range is a list of ranges (one count per range), got "
+                         f"{counts!r} and {ranges!r}")
+    counts, ranges = (counts, ranges) if several else ([counts], [ranges])
+    if len(counts) != len(ranges):
+        raise ValueError(f"{where}: [imitation] extra_trajectories needs one count per "
+                         f"extra_task_range, got {len(counts)} and {len(ranges)}")
+    sets = []
+    for n, r in zip(counts, ranges):
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ValueError(f"{where}: [imitation] extra_trajectories must be positive "
+                             f"integers, got {n!r}")
+        sets.append((n, interval(f"{where}: [imitation] extra_task_range", r)))
+    return sets
 
 
 def _check_weights(table: dict, key: str, where: str, sign: str, what: str) -> None:
@@ -319,12 +346,12 @@ def pretrain(model, venv, config, seed: int, log=print, labels: list | None = No
         X, Y, J, K = _demonstrations(expert, env, opts["trajectories"], 10_000_000 + seed,
                                      to_agent, label, log)
         solutions = opts["trajectories"]
-        if opts["extra_trajectories"]:
-            _check_extra_range(opts["extra_task_range"], base, config.name)
-            more = _demonstrations(expert, env, opts["extra_trajectories"], 20_000_000 + seed,
-                                   to_agent, label, log, opts["extra_task_range"])
+        for j, (n_extra, extra_range) in enumerate(extra_sets(opts, config.name)):
+            _check_extra_range(extra_range, base, config.name)
+            more = _demonstrations(expert, env, n_extra, 20_000_000 + 1_000_000 * j + seed,
+                                   to_agent, label, log, extra_range)
             X, Y, J, K = (np.concatenate([a, b]) for a, b in zip((X, Y, J, K), more))
-            solutions += opts["extra_trajectories"]
+            solutions += n_extra
         obs_all.append(X)
         act_all.append(Y)
         cost_all.append(J)

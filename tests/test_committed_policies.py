@@ -78,7 +78,12 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4": (
                      (0.9954, 1.0030, 0.9894, 1.0007), "1111"),
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4-seed0": (
-                     (0.9949, 1.0006, 0.9864, 1.0013), "1111")}
+                     (0.9949, 1.0006, 0.9864, 1.0013), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4-tiny-moves": (
+                     (0.9969, 1.0015, 0.9908, 1.0019), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4-tiny-moves"
+                 "-seed0": (
+                     (0.9926, 1.0041, 0.9873, 0.9997), "1111")}
 
 
 def test_every_committed_policy_has_a_row():

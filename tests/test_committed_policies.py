@@ -83,7 +83,12 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                      (0.9969, 1.0015, 0.9908, 1.0019), "1111"),
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4-tiny-moves"
                  "-seed0": (
-                     (0.9926, 1.0041, 0.9873, 0.9997), "1111")}
+                     (0.9926, 1.0041, 0.9873, 0.9997), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4-small-moves": (
+                     (0.9937, 1.0023, 0.9796, 0.9977), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4-small-moves"
+                 "-seed0": (
+                     (0.9953, 1.0036, 0.9845, 0.9997), "1111")}
 
 
 def test_every_committed_policy_has_a_row():

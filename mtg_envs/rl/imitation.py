@@ -164,7 +164,7 @@ def check(table: dict, where: str) -> None:
                          f"{noise!r}")
 
 
-def extra_sets(table: dict, where: str = "imitation") -> list[tuple[int, tuple[float, float]]]:
+def extra_sets(table: dict, where: str) -> list[tuple[int, tuple[float, float]]]:
     """``(count, (low, high))`` of each set of extra OCP solutions in ``table``
     (``extra_trajectories`` and ``extra_task_range``: an integer and a pair, or a list of
     each, one count per range); ``ValueError`` naming what is wrong."""

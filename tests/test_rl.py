@@ -170,6 +170,22 @@ def test_a_missed_goal_is_flagged_beside_the_cost_ratio(capsys):
             "-11.5 deg (optimum 1): goal reached") in out
 
 
+def test_progress_lines_end_once_at_100_percent_with_the_steps_done(tmp_path, capsys):
+    """A budget that is not a whole number of rollouts (128 steps each here): the last
+    rollout runs past it; the progress lines never pass 100 % nor show a negative ETA,
+    reach 100 % once, and the closing line gives the steps really done."""
+    from mtg_envs.rl.training import train
+
+    train(tiny(load_config("pendulum-td-I-ppo"), total_timesteps=200), seed=0,
+          run_dir=str(tmp_path / "run"))
+    out = capsys.readouterr().out.splitlines()
+    progress = [line for line in out if " steps (" in line]
+    shares = [int(line.split(" steps (")[1].split(" %")[0]) for line in progress]
+    assert shares == sorted(shares) and shares.count(100) == 1 and max(shares) == 100
+    assert "/200 steps (100 %)" in progress[-1] and "ETA -" not in " ".join(progress)
+    assert "done: 256 steps" in out[-1]
+
+
 def test_resume_continues_a_run_to_its_budget(tmp_path):
     from mtg_envs.rl.training import RunError, train
 
@@ -263,6 +279,64 @@ def test_cli_errors_are_one_line(capsys, tmp_path):
     assert main(["train", "pendulum-td-I-ppo", "--seeds", "-1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 4 and all(line.startswith("mtg-envs: ") for line in err)
+
+
+def test_the_torch_device_is_checked_before_any_work(capsys, tmp_path):
+    import torch
+
+    from mtg_envs.cli import main
+    from mtg_envs.rl.config import RunError
+    from mtg_envs.rl.training import torch_device
+
+    assert torch_device("cpu") == "cpu" and torch_device(" CPU ") == "cpu"
+    for bad in ("gpu", "cpu:0", "cuda:", "cuda:x", ""):
+        with pytest.raises(RunError, match="is not cpu, cuda or cuda:<index>"):
+            torch_device(bad)
+    if torch.cuda.is_available():
+        n = torch.cuda.device_count()
+        assert torch_device("cuda") == "cuda" and torch_device("CUDA:0") == "cuda:0"
+        with pytest.raises(RunError, match=f"has {n} CUDA device"):
+            torch_device(f"cuda:{n}")
+        absent = f"cuda:{n}"
+    else:
+        with pytest.raises(RunError, match="no CUDA device is available"):
+            torch_device("cuda")
+        absent = "cuda"
+    out = tmp_path / "runs"
+    capsys.readouterr()
+    assert main(["train", "pendulum-td-I-ppo", "--device", absent, "--out", str(out)]) == 2
+    assert main(["evaluate", os.path.join(os.path.dirname(__file__), os.pardir, "baselines",
+                                          "policies", "pendulum-td-goal-ppo"),
+                 "--device", "gpu", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(line.startswith("mtg-envs: device ") for line in err)
+    assert not out.exists()  # refused before anything was written
+
+
+DEVICES = ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(
+    not __import__("torch").cuda.is_available(), reason="no CUDA device"))]
+
+
+@pytest.mark.parametrize("device", DEVICES)
+def test_a_run_trains_and_evaluates_on_its_device(tmp_path, device):
+    """Behaviour cloning (per-action and tapered label weights), DAgger, the replay of the
+    labels during PPO and the evaluation all run on the device asked for; run.json says
+    which, and the policy evaluates alike on the CPU."""
+    from mtg_envs.jobs.evaluate import evaluate_run
+    from mtg_envs.rl.training import load_run, train
+
+    cfg = load_config("pendulum-td-goal-dagger-ppo")
+    cfg = tiny(cfg, env_kwargs={**cfg.env_kwargs, "horizon": 0.2},
+               imitation={**cfg.imitation, "trajectories": 4, "iterations": 1, "steps": 40,
+                          "epochs": 5, "critic_warmup": 0, "action_weights": [1.0],
+                          "taper_steps": 3, "bc_replay": 2})
+    run = train(cfg, seed=2, run_dir=str(tmp_path / "run"), device=device)
+    assert json.load(open(os.path.join(run, "run.json")))["device"] == device
+    _, model, _, _ = load_run(run, device=device)
+    assert model.policy.device.type == device
+    here, _, _ = evaluate_run(run, episodes=1, device=device)
+    cpu, _, _ = evaluate_run(run, episodes=1)
+    assert here["tasks"][0]["rl_cost"] == pytest.approx(cpu["tasks"][0]["rl_cost"], rel=1e-4)
 
 
 def test_an_exported_policy_evaluates_like_its_run(tmp_path):

@@ -20,6 +20,8 @@ def add_arguments(p, parser_class) -> None:
                         "configuration's tasks")
     p.add_argument("--out", default="out/evaluate", help="output folder")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--device", default="cpu",
+                   help="torch device the policies run on: cpu, cuda or cuda:<index>")
 
 
 def run(args) -> int:
@@ -34,6 +36,9 @@ def run(args) -> int:
             raise UserError(f"--random-tasks must be positive, got {args.random_tasks}")
         if args.episodes is not None:
             raise UserError("give --episodes or --random-tasks, not both")
+    from ..rl.training import torch_device
+
+    device = torch_device(args.device)
     for run in args.runs:
         check_policy_folder(run)
         require_run_data(run)
@@ -43,7 +48,8 @@ def run(args) -> int:
 
     run_evaluation(args.runs, episodes=args.episodes, out_dir=args.out,
                    seed=REPORT_SEED if args.seed is None else args.seed,
-                   figures=not args.no_figures, random_tasks=args.random_tasks)
+                   figures=not args.no_figures, random_tasks=args.random_tasks,
+                   device=device)
     return 0
 
 

@@ -18,6 +18,9 @@ def add_arguments(p, parser_class) -> None:
                         "larger budget extends a finished run; run.json records it)")
     p.add_argument("--threads", type=int, default=1,
                    help="torch threads (one: two made PPO about 10x slower on 2 cores)")
+    p.add_argument("--device", default="cpu",
+                   help="torch device of the networks: cpu, cuda or cuda:<index> (a CUDA "
+                        "device must be present)")
 
 
 def run(args) -> int:
@@ -30,6 +33,9 @@ def run(args) -> int:
         raise UserError("name at least one configuration (mtg-envs train --list)")
     if args.threads < 1:
         raise UserError(f"--threads must be positive, got {args.threads}")
+    from ..rl.training import torch_device
+
+    device = torch_device(args.device)  # RunError: one line, before anything is loaded
     for name in args.configs:  # the data are there, before any training
         config = load_config(name)
         require_data(config.env_id, config.env_kwargs)
@@ -40,5 +46,5 @@ def run(args) -> int:
     except ValueError as e:
         raise UserError(str(e)) from None
     run_training(args.configs, args.seeds, args.out, args.resume, args.timesteps,
-                 args.threads)
+                 args.threads, device=device)
     return 0

@@ -290,7 +290,8 @@ def ppo_throughput(env_id: str, vec_env: str, n_envs: int = 16, timesteps: int =
                    seed: int = 0) -> dict:
     """PPO (gait-td-ppo's network and batch sizes per env) env steps per second of wall
     time, and the share of it spent collecting rollouts (env steps and policy inference)
-    against the gradient updates."""
+    against the gradient updates. The networks stay on the CPU, as in the rows it is
+    compared with: the bench measures the vector envs, not an accelerator."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
 

@@ -40,14 +40,14 @@ from ..rl.report import (aggregate, gait_target, print_group, results_markdown,
 from ..rl.training import REPORT_SEED
 
 
-def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED, random_tasks=None):
+def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED, random_tasks=None, device="cpu"):
     """Records, summary and OCP comparison of one run folder (``random_tasks``: see the
-    module doc)."""
+    module doc; ``device``: the policy's torch device)."""
     from ..rl.envs import make_feedforward, make_single_env
     from ..rl.evaluation import Policy, goal_reached, run_episodes, summarise
     from ..rl.training import load_run
 
-    config, model, normalizer, info = load_run(run_dir)
+    config, model, normalizer, info = load_run(run_dir, device=device)
     env = make_single_env(config, evaluation=True, feedforward=make_feedforward(config))
     family, kind = env_kinds(config.env_id)
     if random_tasks:
@@ -109,7 +109,7 @@ def evaluate_run(run_dir, episodes=None, seed=REPORT_SEED, random_tasks=None):
 
 
 def run_evaluation(run_dirs, episodes=None, out_dir="out/evaluate", seed=REPORT_SEED,
-                   figures=True, random_tasks=None):
+                   figures=True, random_tasks=None, device="cpu"):
     """Evaluate folders, print per-configuration tables, write JSON and figures."""
     for d in run_dirs:
         if not os.path.isdir(d):
@@ -119,7 +119,7 @@ def run_evaluation(run_dirs, episodes=None, out_dir="out/evaluate", seed=REPORT_
                 raise ValueError(f"{d}: no {f} (not a finished run or policy folder)")
     groups = defaultdict(list)
     for d in run_dirs:
-        result, records, config = evaluate_run(d, episodes, seed, random_tasks)
+        result, records, config = evaluate_run(d, episodes, seed, random_tasks, device)
         # a checkpoint (e.g. the imitated policy before RL) is its own row
         name = config.name + (f"@{result['checkpoint']}" if result["checkpoint"] else "")
         groups[name].append((result, records, config, d))

@@ -42,7 +42,7 @@ def check_train_args(configs, seeds, out, resume, timesteps):
 
 
 def run_training(configs, seeds, out="out/train", resume=False, timesteps=None, threads=1,
-                 progress_bar=None):
+                 progress_bar=None, device="cpu"):
     from ..rl.training import default_run_dir, train
 
     loaded = check_train_args(configs, seeds, out, resume, timesteps)
@@ -51,7 +51,7 @@ def run_training(configs, seeds, out="out/train", resume=False, timesteps=None, 
         for seed in seeds:
             dirs.append(train(cfg, seed=seed, run_dir=default_run_dir(cfg, seed, out),
                               resume=resume, total_timesteps=timesteps, threads=threads,
-                              progress_bar=progress_bar))
+                              progress_bar=progress_bar, device=device))
     return dirs
 
 

@@ -537,9 +537,10 @@ def bc_replay(model, config, labels, seed: int):
     if not opts["bc_replay"] or not labels:
         return None
     policy = model.policy
-    X, Y = (torch.as_tensor(a, dtype=torch.float32) for a in labels[0][:2])
+    X, Y = (torch.as_tensor(a, dtype=torch.float32, device=policy.device)
+            for a in labels[0][:2])
     weights = _label_weights(action_weights(opts, Y.shape[1], config.name), labels[0][2],
-                             len(X))
+                             len(X), policy.device)
     optim = torch.optim.Adam(_mean_parameters(policy), lr=opts["learning_rate"])
     rng = np.random.default_rng(seed + 7)
     actor = _actor_parameters(policy)
@@ -558,7 +559,8 @@ def bc_replay(model, config, labels, seed: int):
             policy.set_training_mode(True)
             for _ in range(n):
                 _bc_step(policy, optim, X, Y,
-                         torch.as_tensor(rng.integers(0, len(X), opts["batch_size"])), weights)
+                         torch.as_tensor(rng.integers(0, len(X), opts["batch_size"]),
+                                         device=policy.device), weights)
             policy.set_training_mode(False)
 
     return Replay()
@@ -571,15 +573,17 @@ def _action_mean(policy, X):
     return policy.action_net(latent)
 
 
-def _label_weights(per_action, per_label, n):
+def _label_weights(per_action, per_label, n, device="cpu"):
     """The squared errors' weights: ``per_action`` (a tensor, or None) times ``per_label``
-    (an array of ``n``, or None) as an ``(n, actions)`` or ``(actions,)`` tensor; None
-    for neither."""
+    (an array of ``n``, or None) as an ``(n, actions)`` or ``(actions,)`` tensor on torch
+    ``device`` (the policy's); None for neither."""
     import torch
 
+    if per_action is not None:
+        per_action = per_action.to(device)
     if per_label is None:
         return per_action
-    w = torch.as_tensor(per_label, dtype=torch.float32)[:, None]
+    w = torch.as_tensor(per_label, dtype=torch.float32, device=device)[:, None]
     return w if per_action is None else w * per_action
 
 
@@ -604,15 +608,15 @@ def _fit(policy, optim, X, Y, epochs, batch_size, rng, weights=None,
     fit); returns the (unweighted) mean squared error."""
     import torch
 
-    Xt = torch.as_tensor(X, dtype=torch.float32)
-    Yt = torch.as_tensor(Y, dtype=torch.float32)
+    Xt = torch.as_tensor(X, dtype=torch.float32, device=policy.device)
+    Yt = torch.as_tensor(Y, dtype=torch.float32, device=policy.device)
     n = len(Xt)
-    weights = _label_weights(weights, label_weights, n)
+    weights = _label_weights(weights, label_weights, n, policy.device)
     base_lr = [g["lr"] for g in optim.param_groups]
     total, done = epochs * -(-n // batch_size), 0
     policy.set_training_mode(True)
     for _ in range(epochs):
-        order = torch.as_tensor(rng.permutation(n))
+        order = torch.as_tensor(rng.permutation(n), device=policy.device)
         for k in range(0, n, batch_size):
             if schedule == "cosine":
                 for g, lr in zip(optim.param_groups, base_lr):

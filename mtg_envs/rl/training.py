@@ -14,7 +14,8 @@ A run lives in one folder (``out/train/<config>/seed<k>`` by default)::
 
 :func:`train` starts a run or, with ``resume=True``, continues the latest checkpoint of
 an interrupted one to the configuration's ``total_timesteps``. Torch runs with one
-thread by default: two made PPO about 10x slower on the project's 2-core machines.
+thread by default: two made PPO about 10x slower on the project's 2-core machines; the
+networks on the CPU unless ``device`` asks for a CUDA device (:func:`torch_device`).
 """
 
 from __future__ import annotations
@@ -44,6 +45,28 @@ def _versions() -> dict:
     return {"python": sys.version.split()[0], "torch": torch.__version__,
             "stable_baselines3": stable_baselines3.__version__,
             "gymnasium": gymnasium.__version__, "mujoco": mujoco.__version__}
+
+
+def torch_device(name: str = "cpu") -> str:
+    """The torch device ``name`` checked and normalised: ``cpu``, ``cuda`` or
+    ``cuda:<index>``; a CUDA device must be present (:class:`RunError` otherwise, with what
+    to pass instead)."""
+    import torch
+
+    text = str(name).strip().lower()
+    kind, colon, index = text.partition(":")
+    if kind not in ("cpu", "cuda") or (colon and (kind == "cpu" or not index.isdigit())):
+        raise RunError(f"device {name!r} is not cpu, cuda or cuda:<index>")
+    if kind == "cuda":
+        if not torch.cuda.is_available():
+            build = " (a CPU-only build)" if torch.version.cuda is None else ""
+            raise RunError(f"device {text}: no CUDA device is available to torch "
+                           f"{torch.__version__}{build} here; use cpu (the default)")
+        count = torch.cuda.device_count()
+        if colon and int(index) >= count:
+            raise RunError(f"device {text}: this machine has {count} CUDA device(s), "
+                           f"cuda:0 to cuda:{count - 1}")
+    return text
 
 
 def _write_json(path, data):
@@ -94,6 +117,8 @@ def _callbacks(config, run_dir, feedforward, eval_every, start_wall, start_steps
                 print(f"[{config.name} seed {self._seed}] {shown}/{config.total_timesteps} "
                       f"steps ({100 * shown / config.total_timesteps:.0f} %), {rate:.0f} "
                       f"steps/s, ETA {eta / 60:.1f} min", flush=True)
+                if shown == config.total_timesteps:  # once: the rollout's rest is in "done"
+                    self.next_line = float("inf")
             return True
 
         @property
@@ -168,8 +193,9 @@ def default_run_dir(config: TrainConfig, seed: int, root="out/train") -> str:
 
 def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | None = None,
           resume: bool = False, total_timesteps: int | None = None, threads: int = 1,
-          progress_bar: bool | None = None) -> str:
-    """Train (or resume) one run; returns its folder. See the module docstring."""
+          progress_bar: bool | None = None, device: str = "cpu") -> str:
+    """Train (or resume) one run on torch ``device`` (:func:`torch_device`); returns its
+    folder. See the module docstring."""
     import torch
 
     from .algorithms import algorithm_class
@@ -180,6 +206,7 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
     if total_timesteps is not None:
         config = config.replace(total_timesteps=int(total_timesteps))
     seed = config.seed if seed is None else int(seed)
+    device = torch_device(device)
     run_dir = run_dir or default_run_dir(config, seed)
     algo = algorithm_class(config.algo)
     latest = os.path.join(run_dir, "checkpoints", "latest.json")
@@ -208,7 +235,7 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
         ckpt = os.path.join(run_dir, "checkpoints")
         stats = os.path.join(ckpt, ck["vecnormalize"]) if "vecnormalize" in ck else None
         venv = normalize(venv, config, stats_path=stats)
-        model = algo.load(os.path.join(ckpt, ck["model"]), env=venv, device="cpu")
+        model = algo.load(os.path.join(ckpt, ck["model"]), env=venv, device=device)
         if "replay_buffer" in ck:
             model.load_replay_buffer(os.path.join(ckpt, ck["replay_buffer"]))
         start_steps = int(ck["steps"])
@@ -217,11 +244,12 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
         wall_before = float(before.get("wall_s", 0.0))
         # each resume, with the budget it ran to (a larger one extends a finished run)
         resumed = before.get("resumed", []) + [{"at_steps": start_steps,
-                                                "total_timesteps": config.total_timesteps}]
+                                                "total_timesteps": config.total_timesteps,
+                                                "device": device}]
         print(f"[{config.name} seed {seed}] resuming at {start_steps} steps", flush=True)
     else:
         venv = normalize(venv, config)
-        model = new_model(config, venv, seed)
+        model = new_model(config, venv, seed, device)
     from stable_baselines3.common.logger import (CSVOutputFormat, Logger,
                                                  TensorBoardOutputFormat)
 
@@ -232,7 +260,8 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
                                       TensorBoardOutputFormat(run_dir)]))
     info = {"config": config.name, "env_id": config.env_id, "algo": config.algo,
             "seed": seed, "total_timesteps": config.total_timesteps, "n_envs": config.n_envs,
-            "threads": int(threads), "versions": _versions(), "status": "running",
+            "threads": int(threads), "device": device, "versions": _versions(),
+            "status": "running",
             "wall_s": wall_before, "timesteps": start_steps}
     if resumed:
         info["resumed"] = resumed
@@ -293,19 +322,21 @@ def train(config: TrainConfig | str, seed: int | None = None, run_dir: str | Non
     return run_dir
 
 
-def new_model(config: TrainConfig, venv, seed: int):
-    """A fresh model of ``config``'s algorithm, policy and settings on ``venv`` (CPU)."""
+def new_model(config: TrainConfig, venv, seed: int, device: str = "cpu"):
+    """A fresh model of ``config``'s algorithm, policy and settings on ``venv``, its
+    networks on torch ``device``."""
     from .algorithms import algo_kwargs, algorithm_class, policy_kwargs
 
-    return algorithm_class(config.algo)(config.policy, venv, seed=seed, device="cpu", verbose=0,
+    return algorithm_class(config.algo)(config.policy, venv, seed=seed, device=device, verbose=0,
                                         policy_kwargs=policy_kwargs(config.policy_kwargs),
                                         **algo_kwargs(config.algo_kwargs))
 
 
-def load_run(run_dir: str, checkpoint: int | None = None):
-    """``(config, model, obs_normalizer, run_info)`` of a run folder (or a policy folder);
-    ``checkpoint`` (env steps): the run's checkpoint at that step instead of its final
-    model (the run may still be going on)."""
+def load_run(run_dir: str, checkpoint: int | None = None, device: str = "cpu"):
+    """``(config, model, obs_normalizer, run_info)`` of a run folder (or a policy folder),
+    the model on torch ``device`` (:func:`torch_device`); ``checkpoint`` (env steps): the
+    run's checkpoint at that step instead of its final model (the run may still be going
+    on)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from .algorithms import algorithm_class
@@ -338,8 +369,9 @@ def load_run(run_dir: str, checkpoint: int | None = None):
     elif not os.path.exists(model_path):
         raise RunError(f"{run_dir}: no model.zip (the run has not finished; its "
                        "checkpoints can be resumed with --resume)")
+    device = torch_device(device)
     try:
-        model = algorithm_class(config.algo).load(model_path, device="cpu")
+        model = algorithm_class(config.algo).load(model_path, device=device)
     except Exception as e:  # a truncated or foreign file: SB3 raises ValueError, zip errors
         raise RunError(f"{model_path} could not be loaded as a {config.algo} model ({e}); "
                        "the file is damaged or not the run's") from None

@@ -88,7 +88,11 @@ PENDULUM_ROWS = {"pendulum-td-goal-ppo": ((1.0083, 0.9761, 1.0501, 1.0078), "000
                      (0.9937, 1.0023, 0.9796, 0.9977), "1111"),
                  "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-0.5ms-taper4-small-moves"
                  "-seed0": (
-                     (0.9953, 1.0036, 0.9845, 0.9997), "1111")}
+                     (0.9953, 1.0036, 0.9845, 0.9997), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-taper2-small-moves": (
+                     (0.9971, 1.0064, 0.9967, 1.0054), "1111"),
+                 "pendulum-mtg-goal-dagger-r1-200ep-cosine-near-rest-taper2-small-moves-seed1": (
+                     (0.9943, 1.0108, 0.9834, 0.9978), "1111")}
 
 
 def test_every_committed_policy_has_a_row():

@@ -289,7 +289,7 @@ def test_the_torch_device_is_checked_before_any_work(capsys, tmp_path):
     from mtg_envs.rl.training import torch_device
 
     assert torch_device("cpu") == "cpu" and torch_device(" CPU ") == "cpu"
-    for bad in ("gpu", "cpu:0", "cuda:", "cuda:x", ""):
+    for bad in ("gpu", "cpu:0", "cuda:", "cuda:x", "cuda:-1", "cuda:\u0661", ""):
         with pytest.raises(RunError, match="is not cpu, cuda or cuda:<index>"):
             torch_device(bad)
     if torch.cuda.is_available():

@@ -55,7 +55,8 @@ def torch_device(name: str = "cpu") -> str:
 
     text = str(name).strip().lower()
     kind, colon, index = text.partition(":")
-    if kind not in ("cpu", "cuda") or (colon and (kind == "cpu" or not index.isdigit())):
+    digits = index.isascii() and index.isdigit()  # not other scripts' digits int() reads
+    if kind not in ("cpu", "cuda") or (colon and (kind == "cpu" or not digits)):
         raise RunError(f"device {name!r} is not cpu, cuda or cuda:<index>")
     if kind == "cuda":
         if not torch.cuda.is_available():

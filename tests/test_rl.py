@@ -15,6 +15,7 @@ from mtg_envs.rl.config import (ConfigError, available_configs, load_config, par
                                 to_toml)
 
 pytest.importorskip("stable_baselines3")
+torch = pytest.importorskip("torch")  # stable-baselines3's
 
 
 def tiny(config, **changes):
@@ -282,8 +283,6 @@ def test_cli_errors_are_one_line(capsys, tmp_path):
 
 
 def test_the_torch_device_is_checked_before_any_work(capsys, tmp_path):
-    import torch
-
     from mtg_envs.cli import main
     from mtg_envs.rl.config import RunError
     from mtg_envs.rl.training import torch_device
@@ -314,7 +313,7 @@ def test_the_torch_device_is_checked_before_any_work(capsys, tmp_path):
 
 
 DEVICES = ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(
-    not __import__("torch").cuda.is_available(), reason="no CUDA device"))]
+    not torch.cuda.is_available(), reason="no CUDA device"))]
 
 
 @pytest.mark.parametrize("device", DEVICES)

@@ -573,7 +573,7 @@ def _action_mean(policy, X):
     return policy.action_net(latent)
 
 
-def _label_weights(per_action, per_label, n, device="cpu"):
+def _label_weights(per_action, per_label, n, device):
     """The squared errors' weights: ``per_action`` (a tensor, or None) times ``per_label``
     (an array of ``n``, or None) as an ``(n, actions)`` or ``(actions,)`` tensor on torch
     ``device`` (the policy's); None for neither."""
